@@ -1,0 +1,199 @@
+"""Screw-theory core: hat maps, exponentials, products of exponentials, lines.
+
+Conventions (DESIGN.md): a twist is ``xi = (omega, nu)``; a revolute joint has unit
+``omega`` and ``nu = -omega x r`` for a point ``r`` on its axis. Lines are Plücker pairs
+``(u, p x u)``. The reciprocal product is ``(w_a, v_a) o (w_b, v_b) = w_a . v_b + w_b . v_a``.
+Every function is vectorized over leading dimensions (``(..., 3)`` arrays), in the manner of
+pytransform3d's batch functions. References: Lynch & Park, *Modern Robotics* (2017), ch. 3-4;
+Turmell-Bot paper eqs. 1-17.
+
+>>> import numpy as np
+>>> T = exp_twist(np.array([0., 0., 1.]), np.array([0., 0., 0.]), np.pi / 2)
+>>> np.round(T[:3, :3] @ [1., 0., 0.], 12).tolist()
+[0.0, 1.0, 0.0]
+"""
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = [
+    "hat", "vee", "rodrigues", "exp_twist", "poe", "transform_points", "reciprocal_product",
+    "plucker_line", "revolute_twist", "common_perpendicular", "projected_intersection",
+    "line_distance",
+]
+
+
+def hat(w):
+    """Skew-symmetric matrix ``[w]`` with ``[w] v = w x v`` (Modern Robotics eq. 3.30).
+
+    >>> hat([1, 2, 3]).tolist()
+    [[0.0, -3.0, 2.0], [3.0, 0.0, -1.0], [-2.0, 1.0, 0.0]]
+    """
+    w = np.asarray(w, dtype=float)
+    z = np.zeros(w.shape[:-1])
+    return np.stack([
+        np.stack([z, -w[..., 2], w[..., 1]], -1),
+        np.stack([w[..., 2], z, -w[..., 0]], -1),
+        np.stack([-w[..., 1], w[..., 0], z], -1),
+    ], -2)
+
+
+def vee(W):
+    """Inverse of :func:`hat`: the vector of the skew-symmetric part of ``W``.
+
+    >>> vee(hat([1., 2., 3.])).tolist()
+    [1.0, 2.0, 3.0]
+    """
+    W = np.asarray(W, dtype=float)
+    return 0.5 * np.stack([W[..., 2, 1] - W[..., 1, 2], W[..., 0, 2] - W[..., 2, 0],
+                           W[..., 1, 0] - W[..., 0, 1]], -1)
+
+
+def rodrigues(omega, theta):
+    """Rotation ``exp([omega] theta) = I + sin(theta)[w] + (1 - cos(theta))[w]^2`` (MR eq. 3.51).
+
+    ``omega`` (..., 3) unit axis, ``theta`` (...) angle in radians; returns (..., 3, 3).
+    """
+    omega = np.asarray(omega, dtype=float)
+    theta = np.asarray(theta, dtype=float)
+    W = hat(omega)
+    s = np.sin(theta)[..., None, None]
+    c = np.cos(theta)[..., None, None]
+    return np.eye(3) + s * W + (1.0 - c) * (W @ W)
+
+
+def exp_twist(omega, nu, theta):
+    """Exponential of a twist in SE(3) (MR eq. 3.88), for any pitch.
+
+    ``omega`` unit (or zero for a pure translation with unit ``nu``); returns (..., 4, 4).
+    Translation: ``(I theta + (1 - cos) [w] + (theta - sin) [w]^2) nu``.
+    """
+    omega = np.asarray(omega, dtype=float)
+    nu = np.asarray(nu, dtype=float)
+    theta = np.asarray(theta, dtype=float)
+    shape = np.broadcast_shapes(omega.shape[:-1], nu.shape[:-1], theta.shape)
+    W = hat(omega)
+    s = np.sin(theta)[..., None, None]
+    c = np.cos(theta)[..., None, None]
+    t = theta[..., None, None]
+    R = np.eye(3) + s * W + (1.0 - c) * (W @ W)
+    G = np.eye(3) * t + (1.0 - c) * W + (t - s) * (W @ W)
+    T = np.zeros(shape + (4, 4))
+    T[..., :3, :3] = R
+    T[..., :3, 3] = (G @ nu[..., None])[..., 0]
+    T[..., 3, 3] = 1.0
+    return T
+
+
+def poe(twists, thetas, g0=None):
+    """Space-frame product of exponentials ``exp(xi_1 t_1) ... exp(xi_n t_n) g0`` (MR eq. 4.14).
+
+    ``twists`` (n, 6) rows ``(omega, nu)``; ``thetas`` (..., n) in radians; returns (..., 4, 4).
+    """
+    twists = np.asarray(twists, dtype=float)
+    thetas = np.asarray(thetas, dtype=float)
+    T = np.broadcast_to(np.eye(4), thetas.shape[:-1] + (4, 4)).copy()
+    for i in range(twists.shape[0]):
+        T = T @ exp_twist(twists[i, :3], twists[i, 3:], thetas[..., i])
+    if g0 is not None:
+        T = T @ np.asarray(g0, dtype=float)
+    return T
+
+
+def transform_points(T, p):
+    """Apply transforms ``T`` (..., 4, 4) to points ``p`` (..., 3) or (k, 3) for every pose.
+
+    With ``T`` of shape (n, 4, 4) and ``p`` of shape (k, 3) the result is (n, k, 3).
+    """
+    T = np.asarray(T, dtype=float)
+    p = np.asarray(p, dtype=float)
+    if p.ndim == 2 and T.ndim == 3:
+        return np.einsum("nij,kj->nki", T[:, :3, :3], p) + T[:, None, :3, 3]
+    return (T[..., :3, :3] @ p[..., None])[..., 0] + T[..., :3, 3]
+
+
+def reciprocal_product(a, b):
+    """Reciprocal product ``w_a . v_b + w_b . v_a`` of screws (..., 6) (Turmell-Bot eq. 29)."""
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    return np.sum(a[..., :3] * b[..., 3:], -1) + np.sum(b[..., :3] * a[..., 3:], -1)
+
+
+def plucker_line(p, q):
+    """Plücker coordinates ``(u, p x u)`` of the line from ``p`` to ``q``, ``u`` unit.
+
+    Raises ``ValueError`` for coincident points.
+    """
+    p = np.asarray(p, dtype=float)
+    q = np.asarray(q, dtype=float)
+    d = q - p
+    n = np.linalg.norm(d, axis=-1, keepdims=True)
+    if np.any(n < 1e-12):
+        raise ValueError("plucker_line: the two points coincide (zero-length line)")
+    u = d / n
+    return np.concatenate([u, np.cross(p, u)], -1)
+
+
+def revolute_twist(omega, point):
+    """Zero-pitch twist ``(omega, -omega x r)`` of the axis along unit ``omega`` through ``r``."""
+    omega = np.asarray(omega, dtype=float)
+    return np.concatenate([omega, -np.cross(omega, np.asarray(point, dtype=float))], -1)
+
+
+def line_distance(p1, u1, p2, u2):
+    """Shortest distance between two lines (point, unit direction); parallel lines allowed."""
+    p1, u1, p2, u2 = (np.asarray(a, dtype=float) for a in (p1, u1, p2, u2))
+    n = np.cross(u1, u2)
+    nn = np.linalg.norm(n, axis=-1)
+    d = p2 - p1
+    par = np.linalg.norm(np.cross(d, u1), axis=-1)
+    skew = np.abs(np.sum(d * n, -1)) / np.where(nn > 1e-12, nn, 1.0)
+    return np.where(nn > 1e-12, skew, par)
+
+
+def common_perpendicular(p1, u1, p2, u2):
+    """Common perpendicular of two skew lines (Turmell-Bot Suppl. S1.7).
+
+    Lines through ``p1`` along ``u1`` and ``p2`` along ``u2``. Returns ``(direction, moment,
+    foot1, foot2)``: the unit direction ``n = u1 x u2 / |u1 x u2|`` (oriented from line 1 to line
+    2 when they are apart), its Plücker moment ``foot1 x n``, and the feet on each line.
+    Raises ``ValueError`` for parallel lines, which have no unique common perpendicular.
+    """
+    p1, u1, p2, u2 = (np.asarray(a, dtype=float) for a in (p1, u1, p2, u2))
+    u1 = u1 / np.linalg.norm(u1)
+    u2 = u2 / np.linalg.norm(u2)
+    c = u1 @ u2
+    den = 1.0 - c * c
+    if den < 1e-12:
+        raise ValueError("common_perpendicular: the lines are parallel")
+    d = p2 - p1
+    t1 = (d @ u1 - c * (d @ u2)) / den
+    t2 = (c * (d @ u1) - d @ u2) / den
+    f1 = p1 + t1 * u1
+    f2 = p2 + t2 * u2
+    n = np.cross(u1, u2)
+    n = n / np.linalg.norm(n)
+    if (f2 - f1) @ n < 0:
+        n = -n
+    return n, np.cross(f1, n), f1, f2
+
+
+def projected_intersection(p1, u1, p2, u2, plane_z=0.0):
+    """Intersection of two lines after projecting them on the plane ``z = plane_z``.
+
+    Turmell-Bot eqs. 33-38: the projections are the lines through ``(p_x, p_y)`` along
+    ``(u_x, u_y)``. Returns the 3-vector ``(x, y, plane_z)``. Raises ``ValueError`` if the
+    projections are parallel (no pivot) or a projection degenerates to a point.
+    """
+    p1, u1, p2, u2 = (np.asarray(a, dtype=float) for a in (p1, u1, p2, u2))
+    a = u1[:2]
+    b = u2[:2]
+    if np.linalg.norm(a) < 1e-9 or np.linalg.norm(b) < 1e-9:
+        raise ValueError("projected_intersection: an axis is normal to the plane (projects to a point)")
+    den = a[0] * b[1] - a[1] * b[0]
+    if abs(den) < 1e-9 * np.linalg.norm(a) * np.linalg.norm(b):
+        raise ValueError("projected_intersection: the projected axes are parallel (no pivot)")
+    d = p2[:2] - p1[:2]
+    s = (d[0] * b[1] - d[1] * b[0]) / den
+    xy = p1[:2] + s * a
+    return np.array([xy[0], xy[1], plane_z])

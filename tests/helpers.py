@@ -1,0 +1,27 @@
+"""Assertion helpers shared by the tests (pytransform3d style)."""
+import numpy as np
+
+
+def assert_rotation_matrix(R, atol=1e-9):
+    R = np.asarray(R)
+    eye = np.broadcast_to(np.eye(3), R.shape)
+    np.testing.assert_allclose(np.swapaxes(R, -1, -2) @ R, eye, atol=atol)
+    np.testing.assert_allclose(np.linalg.det(R), 1.0, atol=atol)
+
+
+def assert_transform(T, atol=1e-9):
+    T = np.asarray(T)
+    assert_rotation_matrix(T[..., :3, :3], atol)
+    np.testing.assert_allclose(T[..., 3, :], np.broadcast_to([0, 0, 0, 1.0], T.shape[:-2] + (4,)), atol=atol)
+
+
+def assert_rounded_equal(value, printed, sig=3):
+    """``value`` rounds to ``printed`` at ``sig`` significant figures (or the printed decimals)."""
+    value = np.atleast_1d(np.asarray(value, float))
+    printed = np.atleast_1d(np.asarray(printed, float))
+    for v, p in zip(value, printed):
+        if p == 0:
+            tol = 0.5 * 10 ** -(sig - 1)
+        else:
+            tol = 0.5 * 10 ** (np.floor(np.log10(abs(p))) - (sig - 1))
+        assert abs(v - p) <= tol * (1 + 1e-9), f"{v} does not round to {p} at {sig} significant figures"

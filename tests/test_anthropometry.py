@@ -1,0 +1,38 @@
+import numpy as np
+import pytest
+from scipy.stats import norm
+
+from designtool import anthropometry as an
+
+
+def test_every_row_has_a_source():
+    assert an.load_proportions().foot_width == 0.055
+    for r in an.load_stature():
+        assert r.source
+    for m in an.load_ankle_measures().values():
+        assert m.source
+
+
+def test_stature_units_and_model():
+    rows = {(r.sex, r.statistic): r.value_mm for r in an.load_stature()}
+    assert np.isclose(rows[("female", "p50")], 63.8 * 25.4)
+    men = an.stature_model("male")
+    assert men.mean_mm == 1753
+    assert np.isclose(men.sd_mm, (1870.4 - 1620.8) / (2 * norm.ppf(0.95)))
+    women = an.stature_model("female")
+    assert 50 < women.sd_mm < 90
+
+
+def test_user_population_file(tmp_path):
+    p = tmp_path / "pop.csv"
+    p.write_text("population,sex,statistic,value,unit,source\nclinic,male,mean,170,cm,own\nclinic,male,p95,185,cm,own\n")
+    m = an.stature_model("male", str(p))
+    assert np.isclose(m.height_mm(95), 1850)
+    bad = tmp_path / "bad.csv"
+    bad.write_text("population,sex,statistic,value,source\nclinic,male,mean,170,own\n")
+    with pytest.raises(ValueError, match="missing column.*unit"):
+        an.load_stature(str(bad))
+    bad2 = tmp_path / "bad2.csv"
+    bad2.write_text("population,sex,statistic,value,unit,source\nclinic,male,mean,170,furlong,own\n")
+    with pytest.raises(ValueError, match="unit 'furlong'"):
+        an.load_stature(str(bad2))
