@@ -11,7 +11,7 @@ import functools
 import pathlib
 
 import numpy as np
-from scipy.stats import norm
+
 
 from . import validate
 
@@ -84,6 +84,8 @@ class StatureModel:
 
     def height_mm(self, percentile):
         """Stature at ``percentile`` in (0, 100): ``mean + z(p) * sd``."""
+        from scipy.stats import norm
+
         p = validate.in_range("percentile", percentile, 0, 100, lo_open=True, hi_open=True)
         return float(self.mean_mm + norm.ppf(p / 100.0) * self.sd_mm)
 
@@ -142,6 +144,8 @@ def load_stature(path=None):
 @functools.lru_cache(maxsize=None)
 def stature_model(sex, path=None):
     """Normal model for ``sex``; SD by least squares of ``value - mean = z(p) sd`` over pNN rows."""
+    from scipy.stats import norm
+
     validate.one_of("sex", sex, SEXES)
     rows = [r for r in load_stature(path) if r.sex == sex]
     means = [r for r in rows if r.statistic == "mean"]

@@ -197,3 +197,43 @@ def projected_intersection(p1, u1, p2, u2, plane_z=0.0):
     s = (d[0] * b[1] - d[1] * b[0]) / den
     xy = p1[:2] + s * a
     return np.array([xy[0], xy[1], plane_z])
+
+
+def adjoint(T, xi):
+    """Twist ``xi`` (..., 6) mapped by ``Ad_T``: ``(R w, t x R w + R v)`` (MR eq. 3.83)."""
+    T = np.asarray(T, dtype=float)
+    xi = np.asarray(xi, dtype=float)
+    R = T[..., :3, :3]
+    t = T[..., :3, 3]
+    w = (R @ xi[..., :3, None])[..., 0]
+    v = (R @ xi[..., 3:, None])[..., 0] + np.cross(t, w)
+    return np.concatenate([w, v], -1)
+
+
+def segment_distance(p0, p1, q0, q1):
+    """Shortest distance between segments ``p0-p1`` and ``q0-q1`` (..., 3), vectorized.
+
+    Closest points by clamped parameters (Ericson, *Real-Time Collision Detection*, 5.1.9).
+    """
+    p0, p1, q0, q1 = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in (p0, p1, q0, q1)))
+    d1 = p1 - p0
+    d2 = q1 - q0
+    r = p0 - q0
+    a = np.sum(d1 * d1, -1)
+    e = np.sum(d2 * d2, -1)
+    f = np.sum(d2 * r, -1)
+    c = np.sum(d1 * r, -1)
+    b = np.sum(d1 * d2, -1)
+    den = a * e - b * b
+    eps = 1e-12
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = np.where(den > eps * np.maximum(a * e, eps), np.clip((b * f - c * e) / den, 0, 1), 0.0)
+        s = np.where(a > eps, s, 0.0)
+        t = np.where(e > eps, (b * s + f) / np.where(e > eps, e, 1.0), 0.0)
+        s_t0 = np.where(a > eps, np.clip(-c / np.where(a > eps, a, 1.0), 0, 1), 0.0)
+        s_t1 = np.where(a > eps, np.clip((b - c) / np.where(a > eps, a, 1.0), 0, 1), 0.0)
+    s = np.where(t < 0, s_t0, np.where(t > 1, s_t1, s))
+    t = np.clip(t, 0, 1)
+    cp = p0 + s[..., None] * d1
+    cq = q0 + t[..., None] * d2
+    return np.linalg.norm(cp - cq, axis=-1)
