@@ -16,7 +16,7 @@ import tempfile
 
 import numpy as np
 
-from . import __version__, collision, synthesis, validate
+from . import __version__, collision, statics, synthesis, validate
 from .ankle import AnkleModel, PatientSpec, build_ankle_model
 
 SCHEMA_NAME = "designtool.design/1"
@@ -146,7 +146,10 @@ def build_design(spec: PatientSpec = PatientSpec(), rom_deg=None, extra_poses_de
     rom_max = max(abs(a), abs(b))
     n_bad = int(np.sum(~ant["antagonistic"]))
     min_arm = float(np.abs(moments).min())
+    fc = statics.force_closure_planar(np.swapaxes(moments, -1, -2))
     checks = (
+        Check("force_closure", bool(fc.all()), float(fc.mean()), 1.0,
+              f"share of the {GRID_N} x {GRID_N} ROM grid where the cables balance any TC/ST moment"),
         Check("equal_neutral_lengths", float(np.ptp(neutral)) < 1e-6, float(np.ptp(neutral)), 1e-6,
               "spread of the four neutral cable lengths (mm)"),
         Check("no_singularity", n_bad == 0, float(n_bad), 0.0,

@@ -224,3 +224,19 @@ def demo():
     d = manifest.build_design()
     print(manifest.summary_text(d))
     return 0
+
+
+def layout_from_manifest(doc) -> Layout:
+    """Rebuild the cable layout from a design manifest (``designtool.design/1``)."""
+    ax = doc["axes"]
+    tc = Axis.from_screw(ax["talocrural"]["omega"], ax["talocrural"]["nu"], field="axes.talocrural")
+    st = Axis.from_screw(ax["subtalar"]["omega"], ax["subtalar"]["nu"], field="axes.subtalar")
+    anchors = sorted(doc["anchors"], key=lambda a: a["cable"])
+    r = doc["radii_mm"]
+    cp = doc["common_perpendicular"]
+    return Layout(tc, st, float(doc["platform_z_mm"]), float(r["robot_platform"]), float(r["robot_base"]),
+                  np.asarray(cp["talocrural_foot"], float), np.asarray(cp["subtalar_foot"], float),
+                  np.asarray(doc["pivot"]["base"], float), np.asarray(doc["pivot"]["platform"], float),
+                  np.radians(doc.get("half_angles_deg", {}).get("gamma12", 0.0)),
+                  np.radians(doc.get("half_angles_deg", {}).get("gamma21", 0.0)), np.zeros((2, 3)),
+                  np.array([a["platform"] for a in anchors], float), np.array([a["base"] for a in anchors], float))
