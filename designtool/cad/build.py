@@ -186,14 +186,27 @@ def _stl_bytes(mesh):
 
 
 def _deterministic_zip(data):
+    """Rewrite a zip (3MF) with fixed timestamps and the random UUIDs trimesh writes replaced by
+    name-based ones, so that the same assembly gives the same bytes."""
+    import re
+    import uuid
+
     src = zipfile.ZipFile(io.BytesIO(data))
+    counter = iter(range(10 ** 9))
+
+    def fix(m):
+        return f'UUID="{uuid.uuid5(uuid.NAMESPACE_URL, f"designtool/3mf/{next(counter)}")}"'
+
     buf = io.BytesIO()
     with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as dst:
         for name in sorted(src.namelist()):
             info = zipfile.ZipInfo(name, date_time=(1980, 1, 1, 0, 0, 0))
             info.compress_type = zipfile.ZIP_DEFLATED
             info.external_attr = 0o644 << 16
-            dst.writestr(info, src.read(name))
+            body = src.read(name)
+            if name.endswith(".model"):
+                body = re.sub(rb'UUID="[0-9a-fA-F-]{36}"', lambda m: fix(m).encode(), body)
+            dst.writestr(info, body)
     return buf.getvalue()
 
 

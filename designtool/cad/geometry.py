@@ -191,8 +191,10 @@ def splice_bar(half_gap=10.0):
     return bar - m3.Manifold.batch_boolean(holes, m3.OpType.Add)
 
 
-def to_trimesh(solid):
+def to_trimesh(solid, simplify_mm=1e-3):
+    """Mesh of a solid as a slicer will read its STL: edges shorter than ``simplify_mm`` collapsed
+    by manifold3d (keeps it manifold), then vertices merged by trimesh (as an STL loader does)."""
     import trimesh
 
-    mesh = solid.to_mesh()
-    return trimesh.Trimesh(np.asarray(mesh.vert_properties[:, :3], float), np.asarray(mesh.tri_verts, np.int64), process=False)
+    mesh = solid.simplify(simplify_mm).to_mesh()
+    return trimesh.Trimesh(np.asarray(mesh.vert_properties[:, :3], float), np.asarray(mesh.tri_verts, np.int64), process=True)

@@ -54,25 +54,41 @@ def _cut_all(solid, cuts, z0, h):
     return solid - m3.Manifold.batch_boolean([c.solid(z0, h) for c in cuts], m3.OpType.Add)
 
 
+BRIDGE_HOLE_OFFSET = 6.5  # bridge bolts at r -/+ this on the x axis of the platform ring
+
+
 def platform_ring(doc):
     """Patient-specific platform ring on the robot platform radius, centred on the platform pivot:
-    four cable-anchor holes at the design's angles and the x guide of the centering sliders."""
+    four cable-anchor holes at the design's angles and four M4 holes for the slider bridge."""
     r = doc["radii_mm"]["robot_platform"]
     piv = np.asarray(doc["pivot"]["platform"][:2])
     t = hw.PLATE_T
     r_in, r_out = r - hw.RING_HALF_WIDTH, r + hw.RING_HALF_WIDTH
-    solid = g.annulus((0, 0), r_in, r_out, t) + g.box([-r_in - 1, -hw.RING_HALF_WIDTH, 0], [r_in + 1, hw.RING_HALF_WIDTH, t])
     cuts = [g.Cut(f"anchor hole {a['cable']}", tuple(np.asarray(a["platform"][:2]) - piv),
                   tuple(np.asarray(a["platform"][:2]) - piv), hw.CABLE_HOLE_D / 2) for a in doc["anchors"]]
-    slot = g.Cut("x slider slot", (-hw.SLIDER_SLOT_HALF_LEN, 0.0), (hw.SLIDER_SLOT_HALF_LEN, 0.0), hw.M8_CLEARANCE_D / 2)
-    viol = g.annulus_violations("platform_ring", cuts, (0, 0), r_in, r_out) + g.pair_violations("platform_ring", cuts + [slot])
-    if hw.RING_HALF_WIDTH - slot.r < hw.MIN_WALL_MM:
-        viol.append("platform_ring: x slider slot wall below the minimum")
-    solid = _cut_all(solid, cuts + [slot], -1, t + 2)
-    bar = g.Cut("slider bar", (-r_in, 0.0), (r_in, 0.0), hw.RING_HALF_WIDTH - hw.MIN_WALL_MM)
-    return PartSpec("platform_ring", "foot-side ring: 4 cable anchors at the design angles, x guide of the centering sliders",
+    cuts += [g.Cut(f"bridge bolt {sx:+.0f}{so:+.0f}", (sx * (r + so * BRIDGE_HOLE_OFFSET), 0.0),
+                   (sx * (r + so * BRIDGE_HOLE_OFFSET), 0.0), hw.M4_CLEARANCE_D / 2) for sx in (-1, 1) for so in (-1, 1)]
+    viol = g.annulus_violations("platform_ring", cuts, (0, 0), r_in, r_out)
+    solid = _cut_all(g.annulus((0, 0), r_in, r_out, t), cuts, -1, t + 2)
+    return PartSpec("platform_ring", "foot-side ring: 4 cable anchors at the design angles, bolts for the slider bridge",
                     solid, tuple(viol), (piv[0], piv[1], doc["platform_z_mm"] - t), split_centre=(0.0, 0.0),
-                    cuts=tuple(cuts + [slot, bar]), ring=(r_in, r_out, r))
+                    cuts=tuple(cuts), ring=(r_in, r_out, r))
+
+
+def platform_bridge(doc):
+    """Bridge across the platform ring carrying the x guide (slot) of the centering sliders."""
+    r = doc["radii_mm"]["robot_platform"]
+    piv = np.asarray(doc["pivot"]["platform"][:2])
+    half_len = r + BRIDGE_HOLE_OFFSET + hw.M4_CLEARANCE_D / 2 + 2.5
+    w = 2 * hw.RING_HALF_WIDTH
+    solid = g.box([-half_len, -w / 2, 0], [half_len, w / 2, hw.PLATE_T])
+    cuts = [g.Cut(f"ring bolt {sx:+.0f}{so:+.0f}", (sx * (r + so * BRIDGE_HOLE_OFFSET), 0.0),
+                  (sx * (r + so * BRIDGE_HOLE_OFFSET), 0.0), hw.M4_CLEARANCE_D / 2) for sx in (-1, 1) for so in (-1, 1)]
+    cuts.append(g.Cut("x slider slot", (-hw.SLIDER_SLOT_HALF_LEN, 0.0), (hw.SLIDER_SLOT_HALF_LEN, 0.0), hw.M8_CLEARANCE_D / 2))
+    viol = g.pair_violations("platform_bridge", cuts)
+    solid = _cut_all(solid, cuts, -1, hw.PLATE_T + 2)
+    return PartSpec("platform_bridge", "bridge across the platform ring: x guide of the centering sliders",
+                    solid, tuple(viol), (piv[0], piv[1], doc["platform_z_mm"] - 2 * hw.PLATE_T))
 
 
 def platform_slider(doc):
@@ -90,7 +106,7 @@ def platform_slider(doc):
     viol += g.pair_violations("platform_slider", [hole, slot])
     solid = _cut_all(solid, [hole, slot], -1, hw.PLATE_T + 2)
     return PartSpec("platform_slider", "centering slider (y), sets the sole plate centre on the platform pivot",
-                    solid, tuple(viol), (-piv[0], 0.0, doc["platform_z_mm"] - 2 * hw.PLATE_T))
+                    solid, tuple(viol), (-piv[0], 0.0, doc["platform_z_mm"] - 3 * hw.PLATE_T))
 
 
 def sole_plate_heel(doc):
@@ -108,15 +124,16 @@ def sole_plate_heel(doc):
     heel = heel ^ m3.CrossSection.square([rr, W + 2]).translate([0, -W / 2 - 1])
     solid = solid + g.prism(heel, hw.HEEL_WALL_H + 0.5, t - 0.5)
     centre = g.Cut("centre bolt hole", (Lh / 2, 0.0), (Lh / 2, 0.0), hw.M8_CLEARANCE_D / 2)
-    slot = g.Cut("ruler slot", (Lh - 55.0, 0.0), (Lh - 12.0, 0.0), hw.M4_CLEARANCE_D / 2)
+    slot_lo = max(Lh - 55.0, Lh / 2 + hw.M8_CLEARANCE_D / 2 + hw.M4_CLEARANCE_D / 2 + 4.0)
+    slot = g.Cut("ruler slot", (slot_lo, 0.0), (Lh - 12.0, 0.0), hw.M4_CLEARANCE_D / 2)
     fsr = g.Cut("hindfoot FSR pocket", (30.0, 0.0), (30.0, 0.0), hw.FSR_POCKET_D / 2)
     viol = g.pair_violations("sole_plate_heel", [centre, slot, fsr])
-    if Lh - 55.0 - hw.M4_CLEARANCE_D / 2 < Lh / 2 + hw.M8_CLEARANCE_D / 2 + hw.MIN_WALL_MM:
-        viol.append("sole_plate_heel: ruler slot too close to the centre hole (foot too short)")
+    if Lh - 12.0 - slot_lo < 20.0:
+        viol.append(f"sole_plate_heel: ruler slot travel {Lh - 12.0 - slot_lo:.1f} mm is below 20 mm (foot too short)")
     solid = _cut_all(solid, [centre, slot], -1, t + 2)
     solid = solid - fsr.solid(t - hw.FSR_POCKET_DEPTH, 1.0 + hw.FSR_POCKET_DEPTH)
     ticks = []
-    x = Lh - 55.0
+    x = slot_lo
     k = 0
     while x <= Lh - 12.0 + 1e-9:
         ln = 7.0 if k % 5 == 0 else 4.0
@@ -125,7 +142,7 @@ def sole_plate_heel(doc):
         k += 1
     solid = solid - m3.Manifold.batch_boolean(ticks, m3.OpType.Add)
     return PartSpec("sole_plate_heel", "heel plate: heel support, hindfoot FSR pocket, length ruler slot, centre bolt",
-                    solid, tuple(viol), (-Lh / 2, 0.0, doc["platform_z_mm"] - 3 * hw.PLATE_T))
+                    solid, tuple(viol), (-Lh / 2, 0.0, doc["platform_z_mm"] - 4 * hw.PLATE_T))
 
 
 def sole_plate_fore(doc):
@@ -149,7 +166,7 @@ def sole_plate_fore(doc):
         solid = solid - c.solid(t - hw.FSR_POCKET_DEPTH, 1.0 + hw.FSR_POCKET_DEPTH)
     Lh = 0.55 * fl
     return PartSpec("sole_plate_fore", "forefoot plate: two FSR pockets, tongue bolts for the ruler slot",
-                    solid, tuple(viol), (Lh / 2 - 55.0 - 8.0, 0.0, doc["platform_z_mm"] - 2 * hw.PLATE_T))
+                    solid, tuple(viol), (Lh / 2 - 55.0 - 8.0, 0.0, doc["platform_z_mm"] - 3 * hw.PLATE_T))
 
 
 def shank_base(doc):
@@ -304,5 +321,5 @@ def reconfigurable_base_ring(doc):
     return dataclasses.replace(s, placement=(p[0], p[1], 0.0))
 
 
-BUILDERS = (platform_ring, platform_slider, sole_plate_heel, sole_plate_fore, shank_base, sensor_base, sensor_platform,
+BUILDERS = (platform_ring, platform_bridge, platform_slider, sole_plate_heel, sole_plate_fore, shank_base, sensor_base, sensor_platform,
             sensor_module, anchor_eyelet, reconfigurable_platform_ring, reconfigurable_base_ring)

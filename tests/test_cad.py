@@ -1,0 +1,123 @@
+"""Printable parts: checks, determinism, atomic writes, bad geometry, slicer, batch."""
+import copy
+import json
+import pathlib
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import trimesh
+
+from designtool import manifest
+from designtool.cad import batch, build as B, hardware as hw, slicer
+
+
+@pytest.fixture(scope="module")
+def doc():
+    return manifest.build_design().to_json()
+
+
+@pytest.fixture(scope="module")
+def built(doc, tmp_path_factory):
+    root = tmp_path_factory.mktemp("cad")
+    return B.build(doc, root, do_slice=False)
+
+
+def test_every_part_passes_and_reloads(built):
+    m = json.loads((built / "manifest.json").read_text())
+    manifest.validate_manifest(m)
+    names = {p["name"] for p in m["parts"]}
+    for required in ("platform_ring", "platform_bridge", "platform_slider", "sole_plate_heel", "sole_plate_fore", "shank_base",
+                     "sensor_base", "sensor_platform", "sensor_module", "anchor_eyelet", "reconfigurable_platform_ring",
+                     "reconfigurable_base_ring"):
+        assert required in names
+    for p in m["parts"]:
+        assert p["checks"]["passed"], p
+        mesh = trimesh.load(built / p["file"], force="mesh")
+        assert mesh.is_watertight and mesh.is_winding_consistent and mesh.body_count == 1
+        assert np.isclose(mesh.volume, p["volume_mm3"], rtol=1e-6)
+        assert abs(p["mass_g"] - p["volume_mm3"] / 1000 * hw.PLA_DENSITY_G_CM3) < 1e-3
+        assert np.all(mesh.bounds[0] >= -1e-6) and np.all(mesh.extents <= np.array(hw.DEFAULT_BED_MM) + 1e-6)
+        assert p["checks"]["min_wall_mm"] is None or p["checks"]["min_wall_mm"] >= hw.MIN_WALL_MM - 1e-3
+    assert (built / "assembly.3mf").stat().st_size > 0
+    sheet = (built / "setup_sheet.md").read_text()
+    assert "| 1 |" in sheet and "slider" in sheet and (built / "render_assembly.png").exists()
+
+
+def test_split_segments_mate(built):
+    m = json.loads((built / "manifest.json").read_text())
+    segs = [p for p in m["parts"] if p["name"] == "shank_base"]
+    assert len(segs) >= 2  # the 273 mm ring does not fit a 250 x 210 bed whole
+    assert any(p["name"] == "shank_base_splice" for p in m["parts"])
+
+
+def test_anchor_holes_at_design_angles(doc):
+    from designtool.cad import parts
+    spec = parts.platform_ring(doc)
+    piv = np.asarray(doc["pivot"]["platform"][:2])
+    for a in doc["anchors"]:
+        c = [x for x in spec.cuts if x.name == f"anchor hole {a['cable']}"][0]
+        ang = np.degrees(np.arctan2(c.p0[1], c.p0[0]))
+        assert np.isclose(ang, a["platform_angle_about_pivot_deg"], atol=1e-9)
+        assert np.allclose(np.asarray(c.p0) + piv, a["platform"][:2])
+
+
+def test_deterministic_and_atomic(doc, tmp_path, monkeypatch):
+    a = B.build(doc, tmp_path / "a", do_slice=False)
+    b = B.build(doc, tmp_path / "b", do_slice=False)
+    fa = sorted(p.name for p in a.iterdir())
+    assert fa == sorted(p.name for p in b.iterdir())
+    for name in fa:
+        assert (a / name).read_bytes() == (b / name).read_bytes(), name
+    # a failure while writing leaves nothing behind
+    def boom(*args, **kwargs):
+        raise RuntimeError("disk full")
+    monkeypatch.setattr(B, "render_png", boom)
+    with pytest.raises(RuntimeError):
+        B.build(doc, tmp_path / "c", do_slice=False)
+    assert not any((tmp_path / "c").iterdir())
+
+
+def test_impossible_geometry_lists_every_violation(doc, tmp_path):
+    bad = copy.deepcopy(doc)
+    for a in bad["anchors"]:
+        a["platform"] = list(bad["anchors"][0]["platform"])
+    with pytest.raises(ValueError) as e:
+        B.build_part_set(bad)
+    msg = str(e.value)
+    assert "platform_ring" in msg and "overlap" in msg and msg.count("overlap") >= 3
+    with pytest.raises(ValueError, match="bed"):
+        B.build_part_set(doc, bed=(60, 60, 60))
+    with pytest.raises(ValueError, match="bed.X"):
+        B.validate_bed((5, 210, 210))
+
+
+@pytest.mark.skipif(slicer.find() is None, reason="prusa-slicer not on PATH (.ci/run installs it)")
+def test_every_stl_slices(doc, tmp_path):
+    out = B.build(doc, tmp_path, do_slice="auto")
+    m = json.loads((out / "manifest.json").read_text())
+    for p in m["parts"]:
+        s = p["slicer"]
+        assert s["ok"] is True, (p["file"], s)
+        assert s["print_time_s"] > 0 and s["filament_g"] > 0
+
+
+def test_batch_skips_and_reports(tmp_path):
+    rows = batch.population_rows(percentiles=(50.0,), sides=("right",))
+    r1 = batch.run_batch(rows, tmp_path, progress=False)
+    assert all(r["status"] == "built" for r in r1)
+    r2 = batch.run_batch(rows, tmp_path, progress=False)
+    assert all(r["status"] == "up to date" for r in r2)
+    pop = tmp_path / "pop.csv"
+    pop.write_text("population,sex,statistic,value,unit,source\nx,male,mean,1750,mm,test\nx,male,p95,2400,mm,test\n")
+    r = subprocess.run([sys.executable, "-m", "designtool.cli", "batch", "--population", str(pop), "--percentiles", "50", "99",
+                        "--out", str(tmp_path / "o")], capture_output=True, text=True)
+    assert r.returncode == 1
+    assert "FAILED" in r.stdout and "built" in r.stdout and "height_mm" in r.stdout
+
+
+def test_build_cli_bad_input(tmp_path):
+    r = subprocess.run([sys.executable, "-m", "designtool.cli", "build", "--bed", "10", "210", "210", "--out", str(tmp_path)],
+                       capture_output=True, text=True)
+    assert r.returncode == 2 and "bed.X" in r.stderr and not any(tmp_path.iterdir())
