@@ -1,0 +1,252 @@
+"""MuJoCo model export (MJCF) and static validation of a design (Turmell-Bot paper,
+"Reconfiguration and Statics Simulation").
+
+The model, written in local coordinates (MuJoCo rejects the paper's global-coordinate files), SI
+units (m, kg, s, N; the manifest's mm are divided by 1000): the world is the shank frame with the
+shank base fixed in it; body ``talus`` hangs on the TC hinge, body ``foot`` on the ST hinge, both
+defined at the neutral pose (so MuJoCo's chain is the PoE ``exp(xi1 t1) exp(xi2 t2)``), with the
+design's joint limits. The foot carries the platform: mass 1.00 kg at the platform pivot raised by
+half the ankle height, inertia of a solid box foot length x foot width x ankle height. Sites at
+the eight anchors, four spatial tendons, and one position actuator per tendon: a stiff cable servo
+(``kp`` N/m, pull only, force limit ``force_limit_n``).
+
+Validation of a pose: the actuator set point is the design's cable length for the pose minus the
+planned stretch ``T_i / kp``, where ``T_i`` are the statics tensions at that pose (min-norm,
+``T_min = 5 N``) - a cable set to its length carrying its planned tension. From the neutral pose
+the simulation runs until the foot is at rest (joint speed below ``rest_rad_s`` for 0.05 s) or the
+time cap; the settled angles and tendon forces are read. A pose passes when the angle error is
+below 0.5 deg and every tendon stays taut (pulls more than ``taut_n``). Non-finite states and
+poses that do not settle are failures with the reason; a failure names the pose and the cable
+whose length is furthest from its target.
+"""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from . import statics, synthesis, turmell_statics, validate
+
+DEFAULT_GRID = 5
+KP_N_M = 20000.0
+FORCE_LIMIT_N = 300.0
+DAMPING_NMS = 1.0
+TIMESTEP_S = 0.0005
+TIME_CAP_S = 5.0
+REST_RAD_S = 1e-4
+TAUT_N = 0.5
+PASS_DEG = 0.5
+T_MIN_N = 5.0
+FOOT_MASS_KG = 1.0
+
+
+def _v(x, scale=1e-3):
+    return " ".join(f"{float(c) * scale:.9g}" for c in x)
+
+
+def export_mjcf(doc, posture="lying", kp_n_m=KP_N_M, mass_kg=FOOT_MASS_KG):
+    """MJCF text of a design manifest (see the module doc for the model)."""
+    from .manifest import validate_manifest
+
+    validate_manifest(doc)
+    validate.one_of("posture", posture, tuple(turmell_statics.POSTURES))
+    g = np.asarray(turmell_statics.POSTURES[posture]) * 9.81
+    ax = doc["axes"]
+    rom = doc["rom_deg"]
+    prop = doc["proportions"]
+    com = turmell_statics.default_com(doc)
+    L, W, Hh = prop["foot_length_mm"] / 1000, prop["foot_width_mm"] / 1000, prop["ankle_height_mm"] / 1000
+    inertia = mass_kg / 12 * np.array([W * W + Hh * Hh, L * L + Hh * Hh, L * L + W * W])
+    zp = doc["platform_z_mm"]
+    anchors = sorted(doc["anchors"], key=lambda a: a["cable"])
+    lines = [
+        f'<mujoco model="turmell-bot {doc["design_id"]}">',
+        f"  <!-- designtool export of design {doc['design_id']}: SI units (m, kg, s, N), local coordinates,",
+        "       world = shank frame (x anterior, y left, z proximal); joints defined at the neutral pose -->",
+        '  <compiler angle="radian" autolimits="true"/>',
+        f'  <option timestep="{TIMESTEP_S:g}" gravity="{_v(g, 1.0)}" integrator="implicitfast"/>',
+        "  <worldbody>",
+        f'    <geom name="shank_base" type="cylinder" size="{doc["radii_mm"]["robot_base"] / 1000:.6g} 0.003" '
+        'pos="0 0 0.003" contype="0" conaffinity="0" rgba="0.6 0.6 0.7 0.4"/>',
+    ]
+    for a in anchors:
+        lines.append(f'    <site name="base{a["cable"]}" pos="{_v(a["base"])}" size="0.004"/>')
+    lines += [
+        '    <body name="talus" pos="0 0 0">',
+        f'      <joint name="tc" type="hinge" pos="{_v(ax["talocrural"]["point"])}" axis="{_v(ax["talocrural"]["omega"], 1.0)}" '
+        f'range="{np.radians(rom["talocrural"][0]):.9g} {np.radians(rom["talocrural"][1]):.9g}" damping="{DAMPING_NMS:g}"/>',
+        '      <inertial pos="0 0 0" mass="0.001" diaginertia="1e-7 1e-7 1e-7"/>',
+        '      <body name="foot" pos="0 0 0">',
+        f'        <joint name="st" type="hinge" pos="{_v(ax["subtalar"]["point"])}" axis="{_v(ax["subtalar"]["omega"], 1.0)}" '
+        f'range="{np.radians(rom["subtalar"][0]):.9g} {np.radians(rom["subtalar"][1]):.9g}" damping="{DAMPING_NMS:g}"/>',
+        f'        <inertial pos="{_v(com)}" mass="{mass_kg:g}" diaginertia="{_v(inertia, 1.0)}"/>',
+        f'        <geom name="platform" type="cylinder" size="{doc["radii_mm"]["robot_platform"] / 1000:.6g} 0.003" '
+        f'pos="{_v(doc["pivot"]["platform"])}" contype="0" conaffinity="0" mass="0" rgba="0.8 0.5 0.3 0.6"/>',
+        f'        <geom name="foot_proxy" type="box" size="{L / 2:.6g} {W / 2:.6g} {Hh / 2:.6g}" '
+        f'pos="{_v([0, 0, zp + prop["ankle_height_mm"] / 2])}" contype="0" conaffinity="0" mass="0" rgba="0.9 0.8 0.7 0.5"/>',
+    ]
+    for a in anchors:
+        lines.append(f'        <site name="plat{a["cable"]}" pos="{_v(a["platform"])}" size="0.004"/>')
+    lines += ["      </body>", "    </body>", "  </worldbody>", "  <tendon>"]
+    for a in anchors:
+        c = a["cable"]
+        lines.append(f'    <spatial name="cable{c}" width="0.001"><site site="base{c}"/><site site="plat{c}"/></spatial>')
+    lines += ["  </tendon>", "  <actuator>"]
+    for a in anchors:
+        c = a["cable"]
+        lines.append(f'    <position name="servo{c}" tendon="cable{c}" kp="{kp_n_m:g}" forcerange="{-FORCE_LIMIT_N:g} 0" '
+                     'ctrlrange="0 1"/>')
+    lines += ["  </actuator>", "</mujoco>", ""]
+    return "\n".join(lines)
+
+
+@dataclasses.dataclass(frozen=True)
+class PoseResult:
+    target_deg: tuple
+    settled_deg: tuple
+    error_deg: float
+    tendon_force_n: tuple  # pulling positive
+    planned_tension_n: tuple
+    settle_time_s: float
+    taut: bool
+    passed: bool
+    reason: str
+
+    def to_json(self):
+        return dataclasses.asdict(self)
+
+
+@dataclasses.dataclass(frozen=True)
+class Validation:
+    design_id: str
+    posture: str
+    grid: int
+    poses: tuple
+    passed: bool
+    reason: str
+
+    def to_json(self):
+        return {"design_id": self.design_id, "posture": self.posture, "grid": self.grid, "passed": self.passed,
+                "reason": self.reason, "max_error_deg": max((p.error_deg for p in self.poses), default=float("nan")),
+                "pass_limit_deg": PASS_DEG, "poses": [p.to_json() for p in self.poses]}
+
+
+def planned_tensions(layout, doc, t1, t2, posture, mass_kg=FOOT_MASS_KG):
+    A, _, X = turmell_statics.structure(layout, np.atleast_1d(t1), np.atleast_1d(t2))
+    from . import chain
+
+    com = chain.points_fast(layout.tc.twist, layout.st.twist, turmell_statics.default_com(doc)[None], np.atleast_1d(t1),
+                            np.atleast_1d(t2))[:, 0]
+    w = statics.gravity_wrench(mass_kg, com, turmell_statics.POSTURES[posture])
+    from . import screws
+
+    b = screws.reciprocal_product(X, w[:, None, :])
+    return statics.solve_tensions(A, b, T_MIN_N, FORCE_LIMIT_N / 2, "min-norm")
+
+
+def validate_design(doc, grid=DEFAULT_GRID, posture="lying", cable_length_overrides_mm=None, time_cap_s=TIME_CAP_S):
+    """Static validation over a grid x grid of target poses (see the module doc)."""
+    import mujoco
+
+    grid = int(validate.in_range("grid", grid, 2, 50))
+    try:
+        xml = export_mjcf(doc, posture)
+    except ValueError as e:
+        return Validation(doc.get("design_id", "?"), posture, grid, (), False, f"manifest: {e}")
+    model = mujoco.MjModel.from_xml_string(xml)
+    data = mujoco.MjData(model)
+    layout = synthesis.layout_from_manifest(doc)
+    rom = doc["rom_deg"]
+    t1s = np.radians(np.linspace(*rom["talocrural"], grid))
+    t2s = np.radians(np.linspace(*rom["subtalar"], grid))
+    overrides = cable_length_overrides_mm or {}
+    poses = []
+    steps_rest = int(round(0.05 / model.opt.timestep))
+    for t1 in t1s:
+        for t2 in t2s:
+            target = (float(np.degrees(t1)), float(np.degrees(t2)))
+            lengths = layout.cable_lengths(t1, t2)[0].copy()
+            for key, val in overrides.items():
+                pose_key, cable = key if isinstance(key, tuple) and len(key) == 2 and isinstance(key[0], tuple) else (None, key)
+                if pose_key is None or np.allclose(pose_key, target):
+                    lengths[int(cable) - 1] = float(val)
+            tens = planned_tensions(layout, doc, t1, t2, posture)
+            if not tens.feasible[0]:
+                poses.append(PoseResult(target, (np.nan, np.nan), np.inf, (), (), 0.0, False, False,
+                                        "no feasible tension distribution at this pose"))
+                continue
+            T = tens.tensions[0]
+            mujoco.mj_resetData(model, data)
+            data.ctrl[:] = lengths / 1000.0 - T / KP_N_M
+            model.actuator_ctrlrange[:] = [[0, 1]] * 4
+            calm, t_settle, reason = 0, None, ""
+            n_max = int(time_cap_s / model.opt.timestep)
+            for step in range(n_max):
+                mujoco.mj_step(model, data)
+                if not np.all(np.isfinite(data.qpos)) or not np.all(np.isfinite(data.qvel)):
+                    reason = f"simulation diverged (non-finite state) at t = {data.time:.3f} s"
+                    break
+                calm = calm + 1 if np.max(np.abs(data.qvel)) < REST_RAD_S else 0
+                if calm >= steps_rest:
+                    t_settle = float(data.time)
+                    break
+            else:
+                reason = f"did not settle within {time_cap_s:g} s"
+            q = np.degrees(data.qpos[:2].copy()) if np.all(np.isfinite(data.qpos)) else np.array([np.nan, np.nan])
+            force = -data.actuator_force.copy()
+            err = float(np.max(np.abs(q - np.array(target)))) if np.all(np.isfinite(q)) else np.inf
+            taut = bool(np.all(force > TAUT_N))
+            if not reason:
+                if err >= PASS_DEG or not taut:
+                    cur = np.array([data.ten_length[i] for i in range(4)]) * 1000.0
+                    worst = int(np.argmax(np.abs(cur - lengths)))
+                    why = []
+                    if err >= PASS_DEG:
+                        why.append(f"angle error {err:.2f} deg")
+                    if not taut:
+                        slack = [str(i + 1) for i in range(4) if force[i] <= TAUT_N]
+                        why.append(f"cable(s) {', '.join(slack)} slack")
+                    reason = (f"pose TC {target[0]:g} / ST {target[1]:g} deg: {'; '.join(why)}; cable {worst + 1} is "
+                              f"{cur[worst] - lengths[worst]:+.1f} mm from its target length {lengths[worst]:.1f} mm")
+            passed = not reason
+            poses.append(PoseResult(target, tuple(q.tolist()), err, tuple(force.tolist()), tuple(T.tolist()),
+                                    t_settle if t_settle is not None else float("nan"), taut, passed, reason))
+    failed = [p for p in poses if not p.passed]
+    reason = "" if not failed else failed[0].reason + (f" (and {len(failed) - 1} more poses)" if len(failed) > 1 else "")
+    return Validation(doc["design_id"], posture, grid, tuple(poses), not failed, reason)
+
+
+# -- CLI ---------------------------------------------------------------------------------------
+def add_cli(sub, name):
+    from .cli import add_patient_options
+
+    q = sub.add_parser(name, help="export the MuJoCo model and validate the design's statics")
+    add_patient_options(q)
+    q.add_argument("--design", metavar="FILE", help="a design manifest")
+    q.add_argument("--grid", type=int, default=DEFAULT_GRID, help="grid x grid target poses (>= 2)")
+    q.add_argument("--posture", default="lying", help="lying (default) or sitting")
+    q.add_argument("--mjcf-out", metavar="FILE", help="write the MJCF model")
+    q.add_argument("--json", action="store_true")
+    q.set_defaults(func=cmd_simulate)
+
+
+def cmd_simulate(a):
+    from .cli import dumps
+    from .manifest import atomic_write_text, design_from_args, load_manifest
+
+    validate.in_range("grid", a.grid, 2, 50)
+    validate.one_of("posture", a.posture, tuple(turmell_statics.POSTURES))
+    doc = load_manifest(a.design) if a.design else design_from_args(a).to_json()
+    if a.mjcf_out:
+        atomic_write_text(a.mjcf_out, export_mjcf(doc, a.posture))
+    v = validate_design(doc, a.grid, a.posture)
+    if a.json:
+        print(dumps(v.to_json()))
+    else:
+        print(f"MuJoCo static validation of design {v.design_id} ({a.posture}, {a.grid} x {a.grid} poses)")
+        print("  TC [deg]  ST [deg]   settled TC   settled ST   error [deg]  tendon forces [N]         settle [s]")
+        for p in v.poses:
+            print(f"  {p.target_deg[0]:8.2f}  {p.target_deg[1]:8.2f}   {p.settled_deg[0]:10.3f}   {p.settled_deg[1]:10.3f}   "
+                  f"{p.error_deg:11.4f}  " + " ".join(f"{f:5.1f}" for f in p.tendon_force_n) + f"   {p.settle_time_s:8.3f}")
+        print("PASS" if v.passed else f"FAIL: {v.reason}")
+    return 0 if v.passed else 1

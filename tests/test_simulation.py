@@ -1,0 +1,68 @@
+"""MuJoCo export and static validation."""
+import copy
+import json
+import subprocess
+import sys
+
+import mujoco
+import numpy as np
+import pytest
+
+from designtool import manifest, simulation as S, turmell_statics
+
+
+@pytest.fixture(scope="module")
+def doc():
+    return manifest.build_design().to_json()
+
+
+def test_export_loads_and_matches_the_poe(doc):
+    model = mujoco.MjModel.from_xml_string(S.export_mjcf(doc))
+    data = mujoco.MjData(model)
+    layout = S.synthesis.layout_from_manifest(doc)
+    rng = np.random.default_rng(0)
+    for t1, t2 in rng.uniform(-0.3, 0.25, (5, 2)):
+        data.qpos[:] = [t1, t2]
+        mujoco.mj_forward(model, data)
+        ours = layout.cable_lengths(t1, t2)[0]
+        np.testing.assert_allclose(np.array(data.ten_length) * 1000, ours, atol=1e-6)
+    assert np.allclose(model.opt.gravity, [-9.81, 0, 0])
+
+
+def test_reference_design_passes(doc):
+    v = S.validate_design(doc, grid=5)
+    assert v.passed, v.reason
+    assert len(v.poses) == 25
+    for p in v.poses:
+        assert p.error_deg < 0.5 and p.taut
+        # the simulated tendon forces agree with the statics tensions at the pose
+        np.testing.assert_allclose(p.tendon_force_n, p.planned_tension_n, rtol=0.02, atol=0.05)
+
+
+def test_wrong_length_fails_naming_pose_and_cable(doc):
+    v = S.validate_design(doc, grid=3, cable_length_overrides_mm={((0.0, 0.0), 2): 10.0})
+    assert not v.passed
+    assert "TC 0 / ST 0" in v.reason and "cable 2" in v.reason
+    bad = [p for p in v.poses if not p.passed]
+    assert len(bad) == 1 and bad[0].target_deg == (0.0, 0.0)
+
+
+def test_failures_are_reported_not_passed(doc):
+    broken = copy.deepcopy(doc)
+    del broken["anchors"]
+    v = S.validate_design(broken)
+    assert not v.passed and "manifest" in v.reason
+    v = S.validate_design(doc, grid=2, time_cap_s=0.002)
+    assert not v.passed and "did not settle" in v.reason
+    with pytest.raises(ValueError, match="grid"):
+        S.validate_design(doc, grid=1)
+
+
+def test_cli_simulate(tmp_path):
+    out = tmp_path / "m.xml"
+    r = subprocess.run([sys.executable, "-m", "designtool.cli", "simulate", "--grid", "2", "--json", "--mjcf-out", str(out)],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout)["passed"] and out.read_text().startswith("<mujoco")
+    r = subprocess.run([sys.executable, "-m", "designtool.cli", "simulate", "--grid", "1"], capture_output=True, text=True)
+    assert r.returncode == 2 and "grid" in r.stderr
