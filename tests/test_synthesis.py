@@ -6,7 +6,7 @@ import sys
 import modern_robotics as mr
 import numpy as np
 import pytest
-from scipy.optimize import fsolve
+from scipy.optimize import fsolve, least_squares
 
 from designtool import collision, manifest, screws, synthesis
 from designtool.ankle import Axis, PatientSpec, build_ankle_model
@@ -40,7 +40,7 @@ def test_random_axes_against_generic_solvers():
         assert np.ptp(n) < 1e-9
         # pivot: solve the two projected lines numerically (scipy), from the common-perpendicular feet
         f1, f2 = L.perpendicular_tc_foot, L.perpendicular_st_foot
-        sol = fsolve(lambda s: (f1[:2] + s[0] * tc.omega[:2]) - (f2[:2] + s[1] * st.omega[:2]), [0.0, 0.0], xtol=1e-12)
+        sol = least_squares(lambda s: (f1[:2] + s[0] * tc.omega[:2]) - (f2[:2] + s[1] * st.omega[:2]), [0.0, 0.0], xtol=1e-15, ftol=1e-15, gtol=1e-15).x
         np.testing.assert_allclose(L.pivot_base[:2], f1[:2] + sol[0] * tc.omega[:2], atol=1e-7)
         # anchors: on their circles and on lines through the pivot whose angle to n1 is gamma12
         rp, rb = L.robot_platform_radius_mm, L.robot_base_radius_mm
