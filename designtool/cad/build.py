@@ -414,9 +414,12 @@ def cmd_build(a):
 
 def demo():
     """``make demo``: the default patient's design summary, then its parts."""
+    from ..cli import ankle_text
     from ..manifest import build_design, summary_text
 
     d = build_design()
+    print(ankle_text(d.model))
+    print()
     print(summary_text(d))
     print()
     import argparse
