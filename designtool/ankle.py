@@ -27,7 +27,6 @@ The same (theta1, theta2) then gives the exact mirror trajectory.
 from __future__ import annotations
 
 import dataclasses
-import json
 import pathlib
 
 import numpy as np
@@ -374,14 +373,8 @@ def build_ankle_model(spec: PatientSpec = PatientSpec()) -> AnkleModel:
 def load_axes_file(path):
     """Read ``{"talocrural": {...}, "subtalar": {...}}`` with ``omega`` + ``nu`` or ``point`` +
     ``direction`` per axis (the format ``designtool meter --save-axes`` writes)."""
-    p = pathlib.Path(path)
-    try:
-        data = json.loads(p.read_text())
-    except FileNotFoundError:
-        raise ValueError(f"axes file: {path} does not exist") from None
-    except json.JSONDecodeError as e:
-        raise ValueError(f"axes file: {path} is not valid JSON ({e.msg} at line {e.lineno})") from None
-    return axes_from_json(data, field=f"axes file {p.name}")
+    data = validate.read_json("axes file", path)
+    return axes_from_json(data, field=f"axes file {pathlib.Path(path).name}")
 
 
 def axes_from_json(data, field="axes"):

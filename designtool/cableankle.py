@@ -209,3 +209,26 @@ def _finish(mode, time_s, pose_deg, L, Ldot, A, W, wext, twists, t_min, t_max, o
     total = np.nansum(np.abs(power), -1)
     return ModeResult(mode, time_s, pose_deg, L, Ldot, T, r.feasible, joint[:, :3], joint[:, 3:], torque, speed,
                       power, total, r.residual)
+
+
+def workspace(geom=RECONSTRUCTED, alpha_deg=(0.0,), beta_deg=np.linspace(-50, 20, 36), gamma_deg=np.linspace(-12, 12, 25),
+              mass_kg=DEFAULT_MASS_KG, com_mm=DEFAULT_COM_MM, gravity_dir=(0.0, 0.0, -1.0),
+              t_min=statics.DEFAULT_T_MIN_N, t_max=statics.DEFAULT_T_MAX_N):
+    """Force closure, tension extremes under the foot's weight and capacity margin (N*mm) over a
+    grid of poses (deg), arrays shaped (len(alpha), len(beta), len(gamma))."""
+    geom.validated()
+    a, b, g = np.meshgrid(np.radians(alpha_deg), np.radians(beta_deg), np.radians(gamma_deg), indexing="ij")
+    x = np.stack([a.ravel(), b.ravel(), g.ravel()], -1)
+    A, W = structure(geom, x)
+    com = foot_points_at(Geometry("com", np.zeros((1, 3)), np.asarray(com_mm, float)[None], False), x)[:, 0]
+    w = statics.gravity_wrench(mass_kg, com, gravity_dir)
+    from . import screws
+
+    bvec = screws.reciprocal_product(statics.spherical_twists()[None], w[:, None, :])
+    r = statics.solve_tensions(A, bvec, t_min, t_max, "min-norm")
+    shape = a.shape
+    return {"force_closure": statics.force_closure_exact(A).reshape(shape),
+            "max_tension_n": np.nanmax(r.tensions, -1).reshape(shape) if r.feasible.any() else np.full(shape, np.nan),
+            "min_tension_n": np.nanmin(np.where(r.feasible[:, None], r.tensions, np.nan), -1).reshape(shape),
+            "feasible": r.feasible.reshape(shape),
+            "capacity_margin_nmm": statics.capacity_margin(A, t_min, t_max).reshape(shape)}

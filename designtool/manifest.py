@@ -221,14 +221,7 @@ def validate_manifest(doc):
 
 
 def load_manifest(path):
-    p = pathlib.Path(path)
-    try:
-        doc = json.loads(p.read_text())
-    except FileNotFoundError:
-        raise ValueError(f"design file: {path} does not exist") from None
-    except json.JSONDecodeError as e:
-        raise ValueError(f"design file: {path} is not valid JSON ({e.msg} at line {e.lineno})") from None
-    return validate_manifest(doc)
+    return validate_manifest(validate.read_json("design file", path))
 
 
 def dumps(doc):

@@ -135,18 +135,24 @@ def _project(A, T, b):
     return T - np.einsum("...ji,...j->...i", A, y)
 
 
-def tensions_closed_form(A, b, t_min=DEFAULT_T_MIN_N, t_max=DEFAULT_T_MAX_N, objective="min-norm"):
-    """Exact tension distribution for n = m + 1 cables, vectorized over poses.
-
-    ``T = T_p + lambda N``; the bounds give an interval for lambda; "min-norm" clips ``lambda = 0``
-    (``T_p`` is orthogonal to N) into it, "min-max" takes the best breakpoint of ``max_i T_i``.
-    """
+def _prepare(A, b, t_min, t_max, objective):
+    """Checked bounds and objective; A as (P, m, n), b as (P, m)."""
     t_min, t_max = _check_bounds(t_min, t_max)
     validate.one_of("objective", objective, OBJECTIVES)
     A = np.asarray(A, float)
     b = np.asarray(b, float)
     if A.ndim == 2:
         A, b = A[None], b[None]
+    return A, b, t_min, t_max
+
+
+def tensions_closed_form(A, b, t_min=DEFAULT_T_MIN_N, t_max=DEFAULT_T_MAX_N, objective="min-norm"):
+    """Exact tension distribution for n = m + 1 cables, vectorized over poses.
+
+    ``T = T_p + lambda N``; the bounds give an interval for lambda; "min-norm" clips ``lambda = 0``
+    (``T_p`` is orthogonal to N) into it, "min-max" takes the best breakpoint of ``max_i T_i``.
+    """
+    A, b, t_min, t_max = _prepare(A, b, t_min, t_max, objective)
     m, n = A.shape[-2:]
     N = null_vector(A)
     nn = np.linalg.norm(N, axis=-1, keepdims=True)
@@ -185,12 +191,7 @@ def tensions_general(A, b, t_min=DEFAULT_T_MIN_N, t_max=DEFAULT_T_MAX_N, objecti
     """Tension distribution for any cable count, one pose at a time (HiGHS LP / SLSQP)."""
     from scipy.optimize import linprog, minimize
 
-    t_min, t_max = _check_bounds(t_min, t_max)
-    validate.one_of("objective", objective, OBJECTIVES)
-    A = np.asarray(A, float)
-    b = np.asarray(b, float)
-    if A.ndim == 2:
-        A, b = A[None], b[None]
+    A, b, t_min, t_max = _prepare(A, b, t_min, t_max, objective)
     P, m, n = A.shape
     T = np.full((P, n), np.nan)
     feas = np.zeros(P, bool)

@@ -58,14 +58,24 @@ def simulate_mode(doc, mode, samples=101, mass_kg=cableankle.DEFAULT_MASS_KG, co
                               objective, pulley_mm)
 
 
-def workspace(doc, n=21, t_min=statics.DEFAULT_T_MIN_N, t_max=statics.DEFAULT_T_MAX_N):
-    """Force closure and capacity margin (N*mm) over an n x n grid of the design's ROM."""
+def workspace(doc, n=21, t_min=statics.DEFAULT_T_MIN_N, t_max=statics.DEFAULT_T_MAX_N, mass_kg=cableankle.DEFAULT_MASS_KG,
+              posture="lying"):
+    """Force closure, tension extremes under the foot's weight, and capacity margin (N*mm) over an
+    n x n grid of the design's ROM."""
     layout = synthesis.layout_from_manifest(doc)
     rom = {k: tuple(v) for k, v in doc["rom_deg"].items()}
     t1, t2 = synthesis.rom_grid(rom, n)
-    A, _, _ = structure(layout, t1, t2)
+    A, _, X = structure(layout, t1, t2)
+    com = chain.points_fast(layout.tc.twist, layout.st.twist, default_com(doc)[None], t1, t2)[:, 0]
+    w = statics.gravity_wrench(mass_kg, com, POSTURES[posture])
+    from . import screws
+
+    r = statics.solve_tensions(A, screws.reciprocal_product(X, w[:, None, :]), t_min, t_max, "min-norm")
+    T = np.where(r.feasible[:, None], r.tensions, np.nan)
     return {"talocrural_deg": np.degrees(t1).reshape(n, n), "subtalar_deg": np.degrees(t2).reshape(n, n),
             "force_closure": statics.force_closure_planar(A).reshape(n, n),
+            "feasible": r.feasible.reshape(n, n),
+            "max_tension_n": np.nanmax(T, -1).reshape(n, n), "min_tension_n": np.nanmin(T, -1).reshape(n, n),
             "capacity_margin_nmm": statics.capacity_margin(A, t_min, t_max).reshape(n, n)}
 
 

@@ -60,3 +60,16 @@ def unit_vector(field, value):
     if n < 1e-9:
         raise ValueError(f"{field}: zero-length direction (norm must be > 0)")
     return v / n
+
+
+def read_json(field, path):
+    """Parse a JSON file; a missing file or invalid JSON is a ``ValueError`` naming ``field``."""
+    import json
+    import pathlib
+
+    try:
+        return json.loads(pathlib.Path(path).read_text())
+    except FileNotFoundError:
+        raise ValueError(f"{field}: {path} does not exist") from None
+    except json.JSONDecodeError as e:
+        raise ValueError(f"{field}: {path} is not valid JSON ({e.msg} at line {e.lineno})") from None

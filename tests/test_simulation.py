@@ -66,3 +66,12 @@ def test_cli_simulate(tmp_path):
     assert json.loads(r.stdout)["passed"] and out.read_text().startswith("<mujoco")
     r = subprocess.run([sys.executable, "-m", "designtool.cli", "simulate", "--grid", "1"], capture_output=True, text=True)
     assert r.returncode == 2 and "grid" in r.stderr
+
+
+def test_batch_validate_records_result(tmp_path):
+    from designtool.cad import batch
+    row = batch.population_rows(percentiles=(50.0,), sides=("left",))[0]
+    res = batch.run_row(row, tmp_path, (250.0, 210.0, 210.0), False, True)
+    assert res["status"] == "built", res
+    m = json.loads((tmp_path / res["design_id"] / "manifest.json").read_text())
+    assert m["validation"]["passed"] and m["validation"]["grid"] == 5

@@ -154,3 +154,15 @@ def test_cli_json_allows_recomputing_equilibrium():
         assert np.linalg.norm(force) < 1e-9 * 100 and np.linalg.norm(moment) < 1e-9 * 1e4
     r2 = subprocess.run([sys.executable, "-m", "designtool.cli", "statics", "--mode", "tc"], capture_output=True, text=True)
     assert r2.returncode == 2 and "mode" in r2.stderr
+
+
+def test_workspace_maps():
+    w = ca.workspace(alpha_deg=[0.0, 5.0], beta_deg=[-20.0, 0.0, 10.0], gamma_deg=[0.0])
+    assert w["force_closure"].shape == (2, 3, 1)
+    A, _ = ca.structure(ca.RECONSTRUCTED, np.radians([[5.0, 10.0, 0.0]]))
+    assert w["force_closure"][1, 2, 0] == statics.force_closure_exact(A)[0]
+    ok = w["feasible"]
+    assert np.all(w["min_tension_n"][ok] >= statics.DEFAULT_T_MIN_N - 1e-9)
+    doc = manifest.build_design().to_json()
+    tw = turmell_statics.workspace(doc, 5)
+    assert tw["feasible"].all() and np.all(tw["max_tension_n"] >= tw["min_tension_n"])
