@@ -121,3 +121,21 @@ def test_build_cli_bad_input(tmp_path):
     r = subprocess.run([sys.executable, "-m", "designtool.cli", "build", "--bed", "10", "210", "210", "--out", str(tmp_path)],
                        capture_output=True, text=True)
     assert r.returncode == 2 and "bed.X" in r.stderr and not any(tmp_path.iterdir())
+
+
+def test_mesh_checks_can_fail():
+    thin = trimesh.creation.box([40.0, 30.0, 1.0])
+    c, _ = B.check_mesh(thin, hw.DEFAULT_BED_MM)
+    assert not c["min_wall_ok"] and abs(c["min_wall_mm"] - 1.0) < 1e-6 and not c["passed"]
+    two = trimesh.util.concatenate([trimesh.creation.box([10.0, 10, 10]), trimesh.creation.box([10.0, 10, 10]).apply_translation([30, 0, 0])])
+    c, _ = B.check_mesh(two, hw.DEFAULT_BED_MM)
+    assert c["bodies"] == 2 and not c["one_body"]
+    big = trimesh.creation.box([300.0, 300, 10])
+    c, _ = B.check_mesh(big, hw.DEFAULT_BED_MM)
+    assert not c["fits_bed"]
+    ok = trimesh.creation.box([240.0, 20, 10])  # fits only after a turn? no: fits as is along X
+    c, turn = B.check_mesh(ok, hw.DEFAULT_BED_MM)
+    assert c["passed"] and turn == 0.0
+    diag = trimesh.creation.box([260.0, 10, 10])  # longer than X: fits turned on the diagonal
+    c, turn = B.check_mesh(diag, hw.DEFAULT_BED_MM)
+    assert c["fits_bed"] and turn not in (0.0, 90.0)

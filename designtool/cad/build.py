@@ -86,14 +86,27 @@ def _lay_on_bed(mesh, turn_deg, bed):
     return m
 
 
-def min_wall_mm(mesh, samples=96, seed=0):
-    """Smallest local thickness at sampled faces (inward rays, ``trimesh.proximity.thickness``)."""
+def min_wall_mm(mesh, samples=128, seed=0):
+    """Smallest local thickness at sampled faces: a ray from each face centroid along the inward
+    normal to the next surface (manifold3d ``ray_cast`` on the mesh as written; it also refuses a
+    mesh that is not a manifold)."""
+    import manifold3d as m3
+
+    solid = m3.Manifold(m3.Mesh(np.asarray(mesh.vertices, np.float32), np.asarray(mesh.faces, np.uint32)))
+    if solid.status() != m3.Error.NoError:
+        return float("nan")
     rng = np.random.default_rng(seed)
     n = len(mesh.faces)
     idx = np.sort(rng.choice(n, min(samples, n), replace=False))
-    th = trimesh.proximity.thickness(mesh, mesh.triangles_center[idx], exterior=False, normals=mesh.face_normals[idx], method="ray")
-    th = th[np.isfinite(th)]
-    return float(th.min()) if th.size else float("nan")
+    span = float(np.linalg.norm(mesh.extents)) + 1.0
+    best = float("inf")
+    eps = 0.01
+    for p, d in zip(mesh.triangles_center[idx], mesh.face_normals[idx]):
+        # start just outside the face: the first hit enters through it, the second leaves the wall
+        hits = solid.ray_cast((p + eps * d).tolist(), (p - span * d).tolist())  # distance is a fraction of the segment
+        if len(hits) >= 2 and abs(hits[0].distance * (span + eps) - eps) < 1e-3:
+            best = min(best, float(np.linalg.norm(np.asarray(hits[1].position) - np.asarray(hits[0].position))))
+    return best if np.isfinite(best) else float("nan")
 
 
 def check_mesh(mesh, bed, bodies=1, wall=True):
