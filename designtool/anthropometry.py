@@ -15,14 +15,15 @@ import numpy as np
 
 from . import validate
 
-DATA_DIR = pathlib.Path(__file__).resolve().parent.parent / "anthropometry"
-_PACKAGE_DATA = pathlib.Path(__file__).resolve().parent / "data"
+DATA_DIR = pathlib.Path(__file__).resolve().parent.parent / "anthropometry"  # the repository's data folder
 SEXES = ("male", "female")
 _UNIT_TO_MM = {"mm": 1.0, "cm": 10.0, "in": 25.4, "m": 1000.0}
 
 
 def _data_dir():
-    return DATA_DIR if DATA_DIR.is_dir() else _PACKAGE_DATA
+    if not DATA_DIR.is_dir():
+        raise ValueError(f"anthropometry data: {DATA_DIR} not found (install designtool editable from its repository)")
+    return DATA_DIR
 
 
 def _read(path, columns):

@@ -107,34 +107,15 @@ def cmd_ankle(a):
     return 0
 
 
-def _lazy(module, func):
-    def run(a):
-        import importlib
-
-        return getattr(importlib.import_module(f"designtool.{module}"), func)(a)
-
-    return run
-
-
 def cmd_demo(a):
-    """The main job on the embedded default patient: the most complete stage available."""
-    import importlib
+    """The main job on the embedded default patient: ankle model, design summary, parts."""
+    from .cad.build import demo
 
-    for module, func in (("cad.build", "demo"), ("synthesis", "demo"), ("ankle", None)):
-        try:
-            mod = importlib.import_module(f"designtool.{module}")
-        except ImportError:
-            continue
-        if func and hasattr(mod, func):
-            return getattr(mod, func)()
-    from .ankle import build_ankle_model
-
-    print(ankle_text(build_ankle_model()))
-    return 0
+    return demo()
 
 
 def build_parser():
-    p = _Parser(prog="designtool", description=__doc__.split("\n")[0])
+    p = _Parser(prog="designtool", description="Design patient-specific cable-driven ankle rehabilitation robots.")
     p.add_argument("--version", action="version", version=f"designtool {__version__}")
     sub = p.add_subparsers(dest="command", parser_class=_Parser)
 
