@@ -31,7 +31,7 @@ import pathlib
 
 import numpy as np
 
-from . import anthropometry, chain, screws, validate
+from . import anthropometry, chain, validate
 
 SIDES = ("right", "left")
 SEXES = anthropometry.SEXES

@@ -1,7 +1,6 @@
 """Printable parts: checks, determinism, atomic writes, bad geometry, slicer, batch."""
 import copy
 import json
-import pathlib
 import subprocess
 import sys
 

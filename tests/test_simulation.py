@@ -8,7 +8,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from designtool import manifest, simulation as S, turmell_statics
+from designtool import manifest, simulation as S
 
 
 @pytest.fixture(scope="module")

@@ -6,7 +6,6 @@ import sys
 import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
-from hypothesis.extra.numpy import arrays
 
 from designtool import cableankle as ca, manifest, statics, turmell_statics
 
