@@ -29,7 +29,7 @@ import dataclasses
 
 import numpy as np
 
-from . import statics, validate
+from . import screws, statics, validate
 
 DEFAULT_MASS_KG = 1.00
 DEFAULT_COM_MM = (40.0, 0.0, -40.0)
@@ -188,15 +188,15 @@ def simulate_mode(mode, geom=RECONSTRUCTED, samples=101, mass_kg=DEFAULT_MASS_KG
     A, W = structure(geom, x)
     com = foot_points_at(Geometry("com", np.zeros((1, 3)), np.asarray(com_mm, float)[None], False), x)[:, 0]
     wext = statics.gravity_wrench(mass_kg, com, gravity_dir)
-    return _finish(mode, time_s, np.degrees(x), L, Ldot, A, W, wext, statics.spherical_twists(), t_min, t_max,
+    return finish_sweep(mode, time_s, np.degrees(x), L, Ldot, A, W, wext, statics.spherical_twists(), t_min, t_max,
                    objective, pulley_mm)
 
 
-def _finish(mode, time_s, pose_deg, L, Ldot, A, W, wext, twists, t_min, t_max, objective, pulley_mm):
+def finish_sweep(mode, time_s, pose_deg, L, Ldot, A, W, wext, twists, t_min, t_max, objective, pulley_mm):
+    """Shared tail of a sweep (both mechanisms): tensions (eq. 9), joint reaction, motor torque,
+    speed and power (eq. 12) from the lengths, speeds, structure matrices and external wrenches."""
     pulley_mm = validate.in_range("pulley_mm", pulley_mm, 0, 1000, lo_open=True, unit="mm")
     X = np.broadcast_to(twists, (len(time_s),) + np.shape(twists)[-2:])
-    from . import screws
-
     b = screws.reciprocal_product(X, wext[:, None, :])
     r = statics.solve_tensions(A, b, t_min, t_max, objective)
     T = r.tensions
@@ -222,8 +222,6 @@ def workspace(geom=RECONSTRUCTED, alpha_deg=(0.0,), beta_deg=np.linspace(-50, 20
     A, W = structure(geom, x)
     com = foot_points_at(Geometry("com", np.zeros((1, 3)), np.asarray(com_mm, float)[None], False), x)[:, 0]
     w = statics.gravity_wrench(mass_kg, com, gravity_dir)
-    from . import screws
-
     bvec = screws.reciprocal_product(statics.spherical_twists()[None], w[:, None, :])
     r = statics.solve_tensions(A, bvec, t_min, t_max, "min-norm")
     shape = a.shape

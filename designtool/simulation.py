@@ -5,7 +5,7 @@ The model, written in local coordinates (MuJoCo rejects the paper's global-coord
 units (m, kg, s, N; the manifest's mm are divided by 1000): the world is the shank frame with the
 shank base fixed in it; body ``talus`` hangs on the TC hinge, body ``foot`` on the ST hinge, both
 defined at the neutral pose (so MuJoCo's chain is the PoE ``exp(xi1 t1) exp(xi2 t2)``), with the
-design's joint limits. The foot carries the platform: mass 1.00 kg at the platform pivot raised by
+design's joint limits. The foot carries the platform: mass 1.00 kg at the platform centre PM0 raised by
 half the ankle height, inertia of a solid box foot length x foot width x ankle height. Sites at
 the eight anchors, four spatial tendons, and one position actuator per tendon: a stiff cable servo
 (``kp`` N/m, pull only, force limit ``force_limit_n``).
@@ -25,7 +25,7 @@ import dataclasses
 
 import numpy as np
 
-from . import statics, synthesis, turmell_statics, validate
+from . import chain, screws, statics, synthesis, turmell_statics, validate
 
 DEFAULT_GRID = 5
 KP_N_M = 20000.0
@@ -133,19 +133,19 @@ class Validation:
 
 def planned_tensions(layout, doc, t1, t2, posture, mass_kg=FOOT_MASS_KG):
     A, _, X = turmell_statics.structure(layout, np.atleast_1d(t1), np.atleast_1d(t2))
-    from . import chain
-
     com = chain.points_fast(layout.tc.twist, layout.st.twist, turmell_statics.default_com(doc)[None], np.atleast_1d(t1),
                             np.atleast_1d(t2))[:, 0]
     w = statics.gravity_wrench(mass_kg, com, turmell_statics.POSTURES[posture])
-    from . import screws
-
     b = screws.reciprocal_product(X, w[:, None, :])
     return statics.solve_tensions(A, b, T_MIN_N, FORCE_LIMIT_N / 2, "min-norm")
 
 
 def validate_design(doc, grid=DEFAULT_GRID, posture="lying", cable_length_overrides_mm=None, time_cap_s=TIME_CAP_S):
-    """Static validation over a grid x grid of target poses (see the module doc)."""
+    """Static validation over a grid x grid of target poses (see the module doc).
+
+    ``cable_length_overrides_mm`` maps ``(pose, cable)`` to a length that replaces the design's,
+    ``pose`` a (TC, ST) tuple in degrees or None for every pose (used to show the check can fail).
+    """
     import mujoco
 
     grid = int(validate.in_range("grid", grid, 2, 50))
@@ -159,15 +159,14 @@ def validate_design(doc, grid=DEFAULT_GRID, posture="lying", cable_length_overri
     rom = doc["rom_deg"]
     t1s = np.radians(np.linspace(*rom["talocrural"], grid))
     t2s = np.radians(np.linspace(*rom["subtalar"], grid))
-    overrides = cable_length_overrides_mm or {}
+    overrides = cable_length_overrides_mm or {}  # {(pose_deg or None, cable): length_mm}
     poses = []
     steps_rest = int(round(0.05 / model.opt.timestep))
     for t1 in t1s:
         for t2 in t2s:
             target = (float(np.degrees(t1)), float(np.degrees(t2)))
             lengths = layout.cable_lengths(t1, t2)[0].copy()
-            for key, val in overrides.items():
-                pose_key, cable = key if isinstance(key, tuple) and len(key) == 2 and isinstance(key[0], tuple) else (None, key)
+            for (pose_key, cable), val in overrides.items():
                 if pose_key is None or np.allclose(pose_key, target):
                     lengths[int(cable) - 1] = float(val)
             tens = planned_tensions(layout, doc, t1, t2, posture)

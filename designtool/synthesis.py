@@ -217,15 +217,6 @@ def calibration_model(height_mm=1753.0, turn_deg=45.0, foot_width=0.055, ankle_h
                   np.pi / 4, np.pi / 4, np.zeros((2, 3)), plat, base)
 
 
-def demo():
-    """``make demo`` at this floor: the default patient's design summary."""
-    from . import manifest
-
-    d = manifest.build_design()
-    print(manifest.summary_text(d))
-    return 0
-
-
 def layout_from_manifest(doc) -> Layout:
     """Rebuild the cable layout from a design manifest (``designtool.design/1``)."""
     ax = doc["axes"]

@@ -7,7 +7,7 @@ moments (N*mm per N) each cable exerts about TC and ST. Force closure for m = 2 
 TC = 0, each in 5.0 s.
 
 Documented defaults: foot mass 1.00 kg (as the CABLEankle paper), centre of mass at the platform
-centre raised by half the ankle height (on the foot, between the sole and the ankle), posture
+centre PM0 raised by half the ankle height (on the foot, between the sole and the ankle), posture
 "lying" (the Turmell-Bot is designed for the lying position: gravity along -x of the shank frame,
 toes up); "sitting" puts gravity along -z.
 """
@@ -15,15 +15,16 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import cableankle, chain, statics, synthesis, validate
+from . import cableankle, chain, screws, statics, synthesis, validate
 
 POSTURES = {"lying": (-1.0, 0.0, 0.0), "sitting": (0.0, 0.0, -1.0)}
 TURMELL_MODES = ("tc", "st")
 
 
 def default_com(doc):
-    pm = np.asarray(doc["pivot"]["platform"], float) * [0, 0, 1]
-    return pm + [0.0, 0.0, 0.5 * doc["proportions"]["ankle_height_mm"]] if "proportions" in doc else pm
+    """Foot + platform centre of mass (mm): the platform centre PM0 (on the shank axis, in the
+    platform plane) raised by half the ankle height."""
+    return np.array([0.0, 0.0, doc["platform_z_mm"] + 0.5 * doc["proportions"]["ankle_height_mm"]])
 
 
 def structure(layout, t1, t2):
@@ -54,7 +55,7 @@ def simulate_mode(doc, mode, samples=101, mass_kg=cableankle.DEFAULT_MASS_KG, co
     com = chain.points_fast(layout.tc.twist, layout.st.twist, com0[None], t1, t2)[:, 0]
     wext = statics.gravity_wrench(mass_kg, com, POSTURES[posture])
     pose = np.degrees(np.stack([t1, t2], -1))
-    return cableankle._finish(mode, np.linspace(0, duration_s, samples), pose, L, Ldot, A, W, wext, X, t_min, t_max,
+    return cableankle.finish_sweep(mode, np.linspace(0, duration_s, samples), pose, L, Ldot, A, W, wext, X, t_min, t_max,
                               objective, pulley_mm)
 
 
@@ -68,8 +69,6 @@ def workspace(doc, n=21, t_min=statics.DEFAULT_T_MIN_N, t_max=statics.DEFAULT_T_
     A, _, X = structure(layout, t1, t2)
     com = chain.points_fast(layout.tc.twist, layout.st.twist, default_com(doc)[None], t1, t2)[:, 0]
     w = statics.gravity_wrench(mass_kg, com, POSTURES[posture])
-    from . import screws
-
     r = statics.solve_tensions(A, screws.reciprocal_product(X, w[:, None, :]), t_min, t_max, "min-norm")
     T = np.where(r.feasible[:, None], r.tensions, np.nan)
     return {"talocrural_deg": np.degrees(t1).reshape(n, n), "subtalar_deg": np.degrees(t2).reshape(n, n),

@@ -281,7 +281,7 @@ def anchor_eyelet(doc):
     return PartSpec("anchor_eyelet", "cable eyelet for the reconfigurable rings (print 8)", solid, (), (0.0, 0.0, 0.0), quantity=8)
 
 
-def _reconfigurable_ring(name, r, doc, z):
+def _reconfigurable_ring(name, r, z):
     t = hw.PLATE_T
     half = hw.RING_HALF_WIDTH + 6.0
     r_in, r_out = r - half, r + half
@@ -311,13 +311,13 @@ def _reconfigurable_ring(name, r, doc, z):
 
 def reconfigurable_platform_ring(doc):
     p = doc["pivot"]["platform"]
-    s = _reconfigurable_ring("reconfigurable_platform_ring", doc["radii_mm"]["robot_platform"], doc, doc["platform_z_mm"] - hw.PLATE_T)
+    s = _reconfigurable_ring("reconfigurable_platform_ring", doc["radii_mm"]["robot_platform"], doc["platform_z_mm"] - hw.PLATE_T)
     return dataclasses.replace(s, placement=(p[0], p[1], s.placement[2]))
 
 
 def reconfigurable_base_ring(doc):
     p = doc["pivot"]["base"]
-    s = _reconfigurable_ring("reconfigurable_base_ring", doc["radii_mm"]["robot_base"], doc, 0.0)
+    s = _reconfigurable_ring("reconfigurable_base_ring", doc["radii_mm"]["robot_base"], 0.0)
     return dataclasses.replace(s, placement=(p[0], p[1], 0.0))
 
 
