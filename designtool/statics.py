@@ -347,10 +347,3 @@ def capacity_margin(A, t_min=DEFAULT_T_MIN_N, t_max=DEFAULT_T_MAX_N):
             h = np.where(valid, h, np.inf)
             best = h if best is None else np.minimum(best, h)
     return best
-
-
-# -- grid evaluation (CASPR style: one evaluator, pluggable predicates) -------------------------
-def evaluate_grid(structure_fn, poses, predicates):
-    """Evaluate ``predicates`` (name -> f(A, poses)) on the structure matrices of a pose grid."""
-    A = structure_fn(poses)
-    return {name: f(A, poses) for name, f in predicates.items()}

@@ -36,3 +36,12 @@ def test_user_population_file(tmp_path):
     bad2.write_text("population,sex,statistic,value,unit,source\nclinic,male,mean,170,furlong,own\n")
     with pytest.raises(ValueError, match="unit 'furlong'"):
         an.load_stature(str(bad2))
+
+
+def test_range_of_motion_data_is_the_source_of_the_defaults():
+    from designtool import cableankle, synthesis
+    rom = an.load_range_of_motion()
+    for joint in ("talocrural", "subtalar"):
+        assert (rom[joint].lo_deg, rom[joint].hi_deg) == synthesis.DEFAULT_ROM_DEG[joint]
+    for mode, motion in (("dfpf", "dorsi_plantar_flexion"), ("inev", "inversion_eversion"), ("abad", "abduction_adduction")):
+        assert cableankle.CABLEANKLE_MODES[mode][1] == (rom[motion].lo_deg, rom[motion].hi_deg)

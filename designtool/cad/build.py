@@ -109,6 +109,9 @@ def min_wall_mm(mesh, samples=128, seed=0):
     return best if np.isfinite(best) else float("nan")
 
 
+MESH_CHECKS = ("watertight", "winding_consistent", "one_body", "volume_positive", "min_wall_ok")
+
+
 def check_mesh(mesh, bed, bodies=1, wall=True):
     """Printability checks of one mesh; ``wall=False`` skips the ray wall check (a part that will
     be split is checked segment by segment instead)."""
@@ -124,8 +127,7 @@ def check_mesh(mesh, bed, bodies=1, wall=True):
         "min_wall_ok": bool(wall >= hw.MIN_WALL_MM - 1e-3),
         "fits_bed": turn is not None,
     }
-    checks["passed"] = all(checks[k] for k in ("watertight", "winding_consistent", "one_body", "volume_positive",
-                                               "min_wall_ok", "fits_bed"))
+    checks["passed"] = all(checks[k] for k in MESH_CHECKS + ("fits_bed",))
     return checks, turn
 
 
@@ -164,7 +166,6 @@ def build_part_set(doc, bed=hw.DEFAULT_BED_MM):
     if violations:
         raise ValueError("parts: impossible geometry: " + "; ".join(violations))
     out, problems = [], []
-    basic = ("watertight", "winding_consistent", "one_body", "volume_positive", "min_wall_ok")
     for s in specs:
         mesh = g.to_trimesh(s.solid)
         assembly = mesh.copy()
@@ -173,7 +174,7 @@ def build_part_set(doc, bed=hw.DEFAULT_BED_MM):
         if checks["passed"]:
             out.append(BuiltPart(s.name, s.description, s.quantity, None, 1, _lay_on_bed(mesh, turn, bed), assembly, checks, turn))
             continue
-        if not checks["fits_bed"] and s.split_centre is not None and all(checks[k] for k in basic):
+        if not checks["fits_bed"] and s.split_centre is not None and all(checks[k] for k in MESH_CHECKS):
             res = _split(s, bed)
             if res is not None:
                 k, built, (bar, bc, bt) = res
@@ -186,7 +187,7 @@ def build_part_set(doc, bed=hw.DEFAULT_BED_MM):
             problems.append(f"{s.name}: no split into 2..8 segments fits the bed {bed[0]:g} x {bed[1]:g} x {bed[2]:g} mm "
                             "with walls of at least 2 mm")
             continue
-        failed = [k for k in basic + ("fits_bed",) if not checks[k]]
+        failed = [k for k in MESH_CHECKS + ("fits_bed",) if not checks[k]]
         problems.append(f"{s.name}: failed {', '.join(failed)} (min wall {checks['min_wall_mm']} mm)")
     if problems:
         raise ValueError("parts: " + "; ".join(problems))

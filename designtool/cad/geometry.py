@@ -78,13 +78,6 @@ class Cut:
         return prism(stadium_2d(self.p0, self.p1, self.r), h, z0)
 
 
-def _seg_dist(a0, a1, b0, b1):
-    from ..screws import segment_distance
-
-    z = lambda p: np.array([p[0], p[1], 0.0])  # noqa: E731
-    return float(segment_distance(z(a0), z(a1), z(b0), z(b1)))
-
-
 def _point_seg_range(c, p0, p1):
     """(min, max) distance from point c to the segment p0-p1."""
     c, p0, p1 = (np.asarray(v, float) for v in (c, p0, p1))
