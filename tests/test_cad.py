@@ -139,7 +139,7 @@ def test_split_precheck_rejects_only_splits_that_miss_the_bed(rec, printer):
     for s in (b(rec) for b in P.BUILDERS):
         if s.split_centre is None:
             continue
-        m = g.to_trimesh(s.solid if s.marks is None else s.solid - s.marks)
+        m = g.to_trimesh(s.solid if s.marks is None else s.solid - s.marks.solid())
         r_in, r_out = s.ring
         for k in (2, 3, 4):
             plan = g.split_plan(s.split_centre, k, list(s.cuts), s.joint, r_in, r_out, s.start_candidates, s.through_ok)
@@ -634,3 +634,54 @@ def test_notches_united_in_2d_are_the_3d_union(rec):
     assert abs(one.volume() - ref.volume()) < 1e-9 * ref.volume()
     assert (one - ref).volume() < 1e-9 * ref.volume() and (ref - one).volume() < 1e-9 * ref.volume()  # coordinate rounding only
     assert np.allclose(one.bounding_box(), ref.bounding_box(), atol=1e-9)
+
+
+@pytest.mark.parametrize("builder", ["platform_ring", "sensor_base", "reconfigurable_base_ring", "reconfigurable_platform_ring"])
+def test_sectors_cut_in_2d_are_the_3d_sectors(rec, builder):
+    """A prism part (``PartSpec.profile``) is split in 2D (docs/batch.md): each sector, plain and
+    engraved, is the same solid as manifold3d's 3D intersection of the whole part (engraved) with the
+    sector's wedge prism, the way it was cut before."""
+    s = getattr(P, builder)(rec)
+    assert s.profile is not None
+    prof, z0, h = s.profile
+    assert abs(g.prism(prof, h, z0).volume() - s.solid.volume()) < 1e-9 * s.solid.volume()  # the profile is the solid
+    r_in, r_out = s.ring
+    k = 3
+    start, joints = g.split_plan(s.split_centre, k, list(s.cuts), s.joint, r_in, r_out, s.start_candidates, s.through_ok)
+    got = B._pieces(s, k, start, joints)
+    engraved = s.solid if s.marks is None else s.solid - s.marks.solid()
+    ref_marked = g.split_sectors(engraved, s.split_centre, k, start, joints)
+    ref_plain = g.split_sectors(s.solid, s.split_centre, k, start, joints)
+    assert len(got) == k
+    for (mk, pl), rm, rp in zip(got, ref_marked, ref_plain):
+        for a, b in ((mk, rm), (pl, rp)):
+            v = b.volume()
+            assert v > 0 and abs(a.volume() - v) < 1e-7 * v
+            assert (a - b).volume() < 1e-7 * v and (b - a).volume() < 1e-7 * v
+            assert np.allclose(a.bounding_box(), b.bounding_box(), atol=1e-6)
+    if s.marks is not None:  # the grooves are in the pieces: less material than the plain sectors
+        assert sum(p.volume() - m.volume() for m, p in got) > 1.0
+
+
+def test_booleans_run_on_one_thread_and_the_mask_is_restored():
+    """manifold3d's pool is sized to one thread at import (geometry.SERIAL_BOOLEANS) and the process
+    keeps every CPU it had; a build's bytes are those of the default multi-thread pool (a fresh
+    process with DESIGNTOOL_PARALLEL_BOOLEANS=1, compared STL for STL)."""
+    if not hasattr(os, "sched_getaffinity"):
+        pytest.skip("no CPU affinity masks on this system")
+    assert g.SERIAL_BOOLEANS is True
+    code = ("import os, sys, hashlib; import designtool.cad.geometry as g; from designtool.cad import build as B, parts as P; "
+            "from designtool.design import build_design; from designtool.io.manifest import record_of; "
+            "P.BUILDERS = (P.reconfigurable_base_ring, P.platform_bridge); "
+            "print(g.SERIAL_BOOLEANS, len(os.sched_getaffinity(0)), "
+            "' '.join(hashlib.sha256(p.stl).hexdigest()[:16] for p in B.build_part_set(record_of(build_design()))))")
+    env = dict(os.environ)
+    out = {}
+    for par in ("0", "1"):
+        env[g.PARALLEL_BOOLEANS_ENV] = par
+        r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=300)
+        assert r.returncode == 0, r.stderr
+        out[par] = r.stdout.split()
+    assert out["0"][:2] == ["True", str(len(os.sched_getaffinity(0)))]  # serial, every CPU kept
+    assert out["1"][0] == "False"
+    assert out["0"][2:] == out["1"][2:] and len(out["0"]) > 4

@@ -139,11 +139,27 @@ def splice_bar_checked(joint, centre_r, printer):
     return bar.copy(), copy.deepcopy(bc), bdata, bt, bback
 
 
-def _split(s, printer, mesh=None, marked=None):
+def _pieces(s, k, start, joints):
+    """[(engraved piece, plain piece)] of a k-split: cut in 2D when the part is a prism
+    (:func:`~designtool.cad.geometry.split_profile`; the grooves clipped to each sector, 1 deg wider
+    so that a groove the cut crosses is cut through), else the 3D sectors of the solid and of the
+    engraved solid."""
+    if s.profile is not None:
+        plain = g.split_profile(s.profile, s.split_centre, k, start, joints)
+        if s.marks is None:
+            return [(p, p) for p in plain]
+        clips = g.sector_wedges(s.split_centre, k, start, widen_deg=1.0)
+        return [(p - s.marks.solid(w), p) for p, w in zip(plain, clips)]
+    plain = g.split_sectors(s.solid, s.split_centre, k, start, joints)
+    if s.marks is None:
+        return [(p, p) for p in plain]
+    return list(zip(g.split_sectors(s.solid - s.marks.solid(), s.split_centre, k, start, joints), plain))
+
+
+def _split(s, printer, mesh=None):
     """Smallest k in 2..8 whose sectors (and the splice bar) pass every check, or None; ``mesh``
-    (the whole part) lets a k whose sectors cannot fit be skipped before building them, and a k
-    is dropped at its first piece that fails; ``marked``: ``s.solid - s.marks`` already evaluated
-    (not evaluated twice)."""
+    (the whole part, without engraving) lets a k whose sectors cannot fit be skipped before building
+    them, and a k is dropped at its first piece that fails."""
     r_in, r_out = s.ring
     for k in range(2, 9):
         plan = g.split_plan(s.split_centre, k, list(s.cuts), s.joint, r_in, r_out, s.start_candidates, s.through_ok)
@@ -153,12 +169,8 @@ def _split(s, printer, mesh=None, marked=None):
         if mesh is not None and _sector_too_big(np.asarray(mesh.vertices[:, :2], float), s.split_centre, k, start, joints,
                                                 printer, r_in, r_out):
             continue
-        plain = g.split_sectors(s.solid, s.split_centre, k, start, joints)
-        if s.marks is not None and marked is None:
-            marked = s.solid - s.marks
-        pieces = plain if s.marks is None else g.split_sectors(marked, s.split_centre, k, start, joints)
         built = []
-        for piece, pl in zip(pieces, plain):
+        for piece, pl in _pieces(s, k, start, joints):
             pm, solid = g.mesh_and_solid(piece)
             pl_mesh, pl_solid = (None, solid) if s.marks is None else g.mesh_and_solid(pl)
             c, data, t, back = _posed(pm, printer, plain=pl_mesh, wall_solid=pl_solid)
@@ -198,17 +210,18 @@ def build_part_set(rec: DesignRecord, printer=None, quiet=True):
                          + ("; ..." if len(violations) > 6 else ""))
     out, problems = [], []
     for s in _progress(specs, quiet, "parts"):
-        # s.solid is evaluated first, then the engraved solid from it (the order of evaluation is part
-        # of the bytes: manifold3d may fold an unevaluated tree differently)
-        s.solid.num_tri()
-        marked = None if s.marks is None else s.solid - s.marks
-        plain, plain_solid = g.mesh_and_solid(s.solid) if marked is None else (None, None)
-        mesh = plain if marked is None else g.to_trimesh(marked)
+        # the plain solid is evaluated first, then the engraved solid from it (the order of evaluation
+        # is part of the bytes: manifold3d may fold an unevaluated tree differently). The grooves lie
+        # inside the plain footprint, so a part whose plain mesh misses the bed is split without
+        # building its whole engraved mesh.
+        plain, plain_solid = g.mesh_and_solid(s.solid)
         inst = _instances(s)
-        pose = print_pose(mesh, printer)
+        pose = print_pose(plain, printer)
         if pose[0] is not None or s.split_centre is None:
-            if plain is None:  # the wall check's mesh, without the engraving
-                plain, plain_solid = g.mesh_and_solid(s.solid)
+            mesh = plain
+            if s.marks is not None:
+                mesh = g.to_trimesh(s.solid - s.marks.solid())
+                pose = print_pose(mesh, printer)
             checks, data, turn, back = _posed(mesh, printer, s.bodies, plain=plain, wall_solid=plain_solid, pose=pose)
             if checks["passed"]:
                 out.append(BuiltPart(s.name, s.description, s.quantity, None, 1, data, inst, mesh, checks, turn, s.fasteners,
@@ -217,11 +230,11 @@ def build_part_set(rec: DesignRecord, printer=None, quiet=True):
             failed = [k for k in MESH_CHECKS + ("fits_bed",) if not checks[k]]
             problems.append(f"{s.name}: failed {', '.join(failed)} (min wall {checks['min_wall_mm']} mm)")
             continue
-        checks = check_mesh(mesh, s.bodies, wall=False)
+        checks = check_mesh(plain, s.bodies, wall=False)
         if not all(checks[k] for k in MESH_CHECKS):
             problems.append(f"{s.name}: failed {', '.join(k for k in MESH_CHECKS if not checks[k])}")
             continue
-        res = _split(s, printer, mesh, marked)
+        res = _split(s, printer, plain)
         if res is None:
             X, Y = printer.usable_mm
             problems.append(f"{s.name}: no split into 2..8 segments fits the bed less the margin ({X:g} x {Y:g} mm) "

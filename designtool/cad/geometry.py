@@ -3,11 +3,41 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 
 import manifold3d as m3
 import numpy as np
 
 from . import hardware as hw
+
+PARALLEL_BOOLEANS_ENV = "DESIGNTOOL_PARALLEL_BOOLEANS"  # "1": leave manifold3d's thread pool at its default size
+
+
+def _serial_booleans():
+    """Size manifold3d's oneTBB pool to one thread, before its first boolean in this process.
+
+    oneTBB sizes its pool from the CPU affinity mask of the thread that first uses it; the mask is
+    narrowed to one CPU for a tiny boolean and restored at once, so the process still runs on every
+    CPU. Measured on the default build (docs/batch.md): the same wall time as the default pool, 20 %
+    less CPU (the pool's threads spin), and a Dask worker with one thread then uses one core, as
+    Dask's own defaults do for OpenMP / BLAS pools. Returns False (default pool) on a system without
+    affinity masks or with ``DESIGNTOOL_PARALLEL_BOOLEANS=1``. No effect if manifold3d ran a boolean
+    before this module was imported (the pool is sized then)."""
+    if os.environ.get(PARALLEL_BOOLEANS_ENV) == "1" or not hasattr(os, "sched_setaffinity"):
+        return False
+    mask = os.sched_getaffinity(0)
+    try:
+        os.sched_setaffinity(0, {min(mask)})
+    except OSError:
+        return False
+    try:
+        (m3.Manifold.cube([1.0, 1.0, 1.0]) - m3.Manifold.cube([1.0, 1.0, 1.0]).translate([0.5, 0.5, 0.5])).num_tri()
+    finally:
+        os.sched_setaffinity(0, mask)
+    return True
+
+
+SERIAL_BOOLEANS = _serial_booleans()
 
 
 def cylinder(r, h, xy=(0.0, 0.0), z0=0.0, segments=hw.SEGMENTS_SMALL):
@@ -26,10 +56,14 @@ def prism(cs, h, z0=0.0):
     return m3.Manifold.extrude(cs, h).translate([0.0, 0.0, float(z0)])
 
 
-def annulus(centre, r_in, r_out, h, z0=0.0):
+def annulus_2d(centre, r_in, r_out):
     outer = m3.CrossSection.circle(r_out, hw.SEGMENTS_LARGE)
     inner = m3.CrossSection.circle(r_in, hw.SEGMENTS_LARGE)
-    return prism((outer - inner).translate([float(centre[0]), float(centre[1])]), h, z0)
+    return (outer - inner).translate([float(centre[0]), float(centre[1])])
+
+
+def annulus(centre, r_in, r_out, h, z0=0.0):
+    return prism(annulus_2d(centre, r_in, r_out), h, z0)
 
 
 def box(lo, hi):
@@ -78,6 +112,11 @@ class Cut:
 
     def solid(self, z0, h):
         return prism(stadium_2d(self.p0, self.p1, self.r), h, z0)
+
+
+def cuts_2d(cuts):
+    """Union of the 2D stadiums of ``cuts`` (Clipper2: the through holes of a plate in one shape)."""
+    return m3.CrossSection.batch_boolean([stadium_2d(c.p0, c.p1, c.r) for c in cuts], m3.OpType.Add)
 
 
 def hole(name, p, d, keep_mm=hw.MIN_WALL_MM):
@@ -170,32 +209,37 @@ def split_plan(centre, k, cuts, joint, r_in, r_out, start_candidates, through_ok
     """First start angle whose k radial cuts clear every feature by its ``keep_mm`` (or pass through
     the centre of a hole listed in ``through_ok``) and whose splice bolts (:func:`splice_holes`)
     keep the walls (``keep_mm`` of each feature, so cable holes stay 2 walls away). Returns
-    ``(start, joint_cuts)`` or None. The ray-feature distances of all candidates are evaluated in
-    one vectorized call."""
+    ``(start, joint_cuts)`` or None. The ray-feature distances are evaluated for a chunk of
+    candidates at a time (vectorized), in order, so the first good start is the same as over all."""
     from ..core.geometry import segment_distance
 
     c = np.array([centre[0], centre[1], 0.0])
-    starts = np.asarray(start_candidates, float)
-    ang = np.radians(starts[:, None] + 360.0 * np.arange(k)[None, :] / k)  # (S, k)
-    big = 2000.0
-    ends = c + big * np.stack([np.cos(ang), np.sin(ang), np.zeros_like(ang)], -1)  # (S, k, 3)
     q0 = np.array([[x.p0[0], x.p0[1], 0.0] for x in cuts])
     q1 = np.array([[x.p1[0], x.p1[1], 0.0] for x in cuts])
     rad = np.array([x.r for x in cuts])
     keep = np.array([max(x.keep_mm, min_wall) for x in cuts])
     thr = np.array([x.name in through_ok for x in cuts])
-    d = segment_distance(np.broadcast_to(c, ends.shape)[:, :, None, :], ends[:, :, None, :], q0[None, None], q1[None, None])
-    ok = np.all(((d - rad) >= keep - 1e-9) | (thr & (d < 1e-6)), axis=(1, 2))
-    for i in np.flatnonzero(ok):
-        start = float(starts[i])
-        joints = [h for j in range(k) for h in splice_holes(centre, start + 360.0 * j / k, joint)]
-        # the vectorized wall check first: it is the one that fails (the others are loops over the holes)
-        if np.any(_walls(joints, list(cuts)) < keep[None, :] - 1e-9):
-            continue
-        if annulus_violations("split", joints, centre, r_in, r_out, min_wall) or pair_violations("split", joints, min_wall):
-            continue
-        return start, joints
+    big = 2000.0
+    cand = np.asarray(start_candidates, float)
+    for lo in range(0, len(cand), _PLAN_CHUNK):  # in order, a chunk at a time: the first good start is usually early
+        starts = cand[lo:lo + _PLAN_CHUNK]
+        ang = np.radians(starts[:, None] + 360.0 * np.arange(k)[None, :] / k)  # (S, k)
+        ends = c + big * np.stack([np.cos(ang), np.sin(ang), np.zeros_like(ang)], -1)  # (S, k, 3)
+        d = segment_distance(np.broadcast_to(c, ends.shape)[:, :, None, :], ends[:, :, None, :], q0[None, None], q1[None, None])
+        ok = np.all(((d - rad) >= keep - 1e-9) | (thr & (d < 1e-6)), axis=(1, 2))
+        for i in np.flatnonzero(ok):
+            start = float(starts[i])
+            joints = [h for j in range(k) for h in splice_holes(centre, start + 360.0 * j / k, joint)]
+            # the vectorized wall check first: it is the one that fails (the others are loops over the holes)
+            if np.any(_walls(joints, list(cuts)) < keep[None, :] - 1e-9):
+                continue
+            if annulus_violations("split", joints, centre, r_in, r_out, min_wall) or pair_violations("split", joints, min_wall):
+                continue
+            return start, joints
     return None
+
+
+_PLAN_CHUNK = 48  # start candidates whose ray distances are evaluated in one vectorized call
 
 
 def split_sectors(solid, centre, k, start_deg, joint_cuts=()):
@@ -205,9 +249,23 @@ def split_sectors(solid, centre, k, start_deg, joint_cuts=()):
     z0, h = bb[2] - 1.0, bb[5] - bb[2] + 2.0
     if joint_cuts:
         solid = solid - m3.Manifold.batch_boolean([c.solid(z0, h) for c in joint_cuts], m3.OpType.Add)
-    big = 2000.0
-    return [solid ^ prism(_wedge(centre, start_deg + 360.0 * i / k, start_deg + 360.0 * (i + 1) / k, big), h, z0)
+    return [solid ^ prism(w, h, z0) for w in sector_wedges(centre, k, start_deg)]
+
+
+def sector_wedges(centre, k, start_deg, big=2000.0, widen_deg=0.0):
+    """The 2D wedges of the ``k`` sectors of :func:`split_sectors` (``widen_deg`` more on each side)."""
+    return [_wedge(centre, start_deg + 360.0 * i / k - widen_deg, start_deg + 360.0 * (i + 1) / k + widen_deg, big)
             for i in range(k)]
+
+
+def split_profile(profile, centre, k, start_deg, joint_cuts=()):
+    """:func:`split_sectors` of a prism ``profile = (CrossSection, z0, h)`` done in 2D: the joint
+    holes are cut from the profile and each sector is the extrusion of profile ^ wedge (Clipper2, no 3D
+    boolean). The same solids as splitting the extruded profile in 3D."""
+    prof, z0, h = profile
+    if joint_cuts:
+        prof = prof - cuts_2d(joint_cuts)
+    return [prism(prof ^ w, h, z0) for w in sector_wedges(centre, k, start_deg)]
 
 
 def splice_bar(joint, centre_r):

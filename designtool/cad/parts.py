@@ -51,7 +51,8 @@ class PartSpec:
     through_ok: tuple = ()  # feature names a cut may pass through the centre of (unused holes of a row)
     start_candidates: tuple = tuple(x * 0.5 for x in range(720))
     fasteners: tuple = ()  # (fastener name, length_mm, count per instance, what) for the BOM
-    marks: object = None  # engraving grooves (manifold3d.Manifold) cut from ``solid`` when written
+    marks: "Engraving | None" = None  # engraving grooves cut from ``solid`` when written
+    profile: tuple | None = None  # (CrossSection, z0, h) when ``solid`` is exactly that prism: a split is then cut in 2D
     instance_configs: tuple = ()  # configuration of each placement (default: ``config`` for all)
 
     def instances(self, config):
@@ -80,15 +81,34 @@ def _cut_all(solid, cuts, z0, h):
     return solid - m3.Manifold.batch_boolean([c.solid(z0, h) for c in cuts], m3.OpType.Add)
 
 
-def _marks(shapes, top_z, prev=None):
-    """Engraving grooves (ENGRAVE_DEPTH deep below ``top_z``) as one solid, added to ``prev``. Kept
-    apart from the part solid: the wall check runs on the solid without them (grooves 0.6 mm deep
-    are not walls); the written STL has them cut."""
+def _plate(outline, cuts, t):
+    """A plate of thickness ``t`` with through ``cuts`` (:class:`~designtool.cad.geometry.Cut`), as a
+    2D profile (Clipper2) and its one extrusion: ``(solid, profile)`` for :class:`PartSpec`."""
+    prof = outline - g.cuts_2d(cuts) if cuts else outline
+    return g.prism(prof, t), (prof, 0.0, float(t))
+
+
+@dataclasses.dataclass(frozen=True)
+class Engraving:
+    """Engraving grooves: a 2D shape cut ENGRAVE_DEPTH deep below ``top_z``. Kept apart from the
+    part solid: the wall check runs on the solid without them (grooves 0.6 mm deep are not walls);
+    the written STL has them cut."""
+
+    shape: object  # manifold3d.CrossSection, the strokes united in 2D
+    top_z: float
+
+    def solid(self, clip=None):
+        """The grooves as one prism (up to 1 mm above ``top_z``), only within the 2D ``clip`` if given."""
+        shape = self.shape if clip is None else self.shape ^ clip
+        return g.prism(shape, 1.0 + hw.ENGRAVE_DEPTH, self.top_z - hw.ENGRAVE_DEPTH)
+
+
+def _marks(shapes, top_z):
+    """The :class:`Engraving` of 2D strokes (united in 2D) ENGRAVE_DEPTH deep below ``top_z``; None without strokes."""
     shapes = [s for s in shapes if s is not None]
     if not shapes:
-        return prev
-    m = m3.Manifold.batch_boolean([g.prism(s, 1.0 + hw.ENGRAVE_DEPTH, top_z - hw.ENGRAVE_DEPTH) for s in shapes], m3.OpType.Add)
-    return m if prev is None else prev + m
+        return None
+    return Engraving(m3.CrossSection.batch_boolean(shapes, m3.OpType.Add), float(top_z))
 
 
 def _tick(p0, p1):
@@ -223,10 +243,11 @@ def platform_ring(rec):
     r_in, r_out = r - hw.RING_HALF_WIDTH, r + hw.RING_HALF_WIDTH
     cuts = _ring_anchor_cuts(rec, r, "fixed", "platform") + _bridge_bolts(r)
     viol = g.annulus_violations("platform_ring", cuts, (0, 0), r_in, r_out)
-    solid = _cut_all(g.annulus((0, 0), r_in, r_out, t), cuts, -1, t + 2)
+    solid, prof = _plate(g.annulus_2d((0, 0), r_in, r_out), cuts, t)
     return PartSpec("platform_ring", "foot-side ring: cable holes and anchor-post bolts at the design angles, bridge bolts",
                     solid, tuple(viol), (translation(piv[0], piv[1], s.ring_top - t),), config="fixed",
-                    split_centre=(0.0, 0.0), cuts=tuple(cuts), ring=(r_in, r_out), joint=RING_JOINT(r, hw.RING_HALF_WIDTH), splice_z=-t)
+                    split_centre=(0.0, 0.0), cuts=tuple(cuts), ring=(r_in, r_out), joint=RING_JOINT(r, hw.RING_HALF_WIDTH), splice_z=-t,
+                    profile=prof)
 
 
 def _reconfigurable_ring(rec, name, r, z, ring):
@@ -253,7 +274,7 @@ def _reconfigurable_ring(rec, name, r, z, ring):
         keep = 2 * hw.MIN_WALL_MM if nm.endswith("hole") else hw.MIN_WALL_MM
         cuts.append(g.hole(nm, g.polar((0, 0), r, k * step), hw.M4.clearance_d, keep_mm=keep))
     viol = g.annulus_violations(name, cuts[:2] + cuts[-1:], (0, 0), r_in, r_out)
-    solid = _cut_all(g.annulus((0, 0), r_in, r_out, t), cuts, -1, t + 2)
+    solid, prof = _plate(g.annulus_2d((0, 0), r_in, r_out), cuts, t)
     marks = []
     for k in range(n_pos):
         a = k * step
@@ -268,7 +289,8 @@ def _reconfigurable_ring(rec, name, r, z, ring):
     return dataclasses.replace(PartSpec(name, f"reconfigurable ring: a hole every {step:g} deg about the pivot, engraved degree scale",
                     solid, tuple(viol), (translation(0, 0, z),), config="reconfigurable", split_centre=(0.0, 0.0),
                     cuts=tuple(cuts), ring=(r_in, r_out), joint=joint,
-                    through_ok=tuple(c.name for c in cuts if c.name.startswith("position")), start_candidates=starts), marks=engr)
+                    through_ok=tuple(c.name for c in cuts if c.name.startswith("position")), start_candidates=starts,
+                    profile=prof), marks=engr)
 
 
 def reconfigurable_platform_ring(rec):
@@ -694,8 +716,8 @@ def sensor_base(rec):
     exits = np.asarray(rec.wire_exits)
     pad_r = rm + hw.MODULE_PAD_R_EXTRA
     r_in, r_out = rb - hw.SENSOR_RING_HALF_WIDTH, rb + hw.SENSOR_RING_HALF_WIDTH
-    solid = g.annulus((0, 0), r_in, r_out, t) + m3.Manifold.batch_boolean(
-        [g.cylinder(pad_r, t, c, 0.0, hw.SEGMENTS_LARGE) for c in centres], m3.OpType.Add)
+    outline = m3.CrossSection.batch_boolean([g.annulus_2d((0, 0), r_in, r_out)] + [
+        m3.CrossSection.circle(pad_r, hw.SEGMENTS_LARGE).translate([float(c[0]), float(c[1])]) for c in centres], m3.OpType.Add)
     cuts, viol = [], []
     for m, c in enumerate(centres):
         a_m = _angle(c)
@@ -712,11 +734,11 @@ def sensor_base(rec):
                 viol.append(f"sensor_base: {x.name} leaves {pad_r - d - x.r:.2f} mm to the pad edge")
         cuts += mod
     viol += g.pair_violations("sensor_base", cuts)
-    solid = _cut_all(solid, cuts, -1, t + 2)
+    solid, prof = _plate(outline, cuts, t)
     pads = [g.hole(f"module pad {'ABC'[m]}", c, 2 * pad_r) for m, c in enumerate(centres)]
     return PartSpec("sensor_base", "Turmell-Meter base: 3 module pads with wire exits and mounts", solid, tuple(viol),
                     (translation(0.0, 0.0, SENSOR_BASE_Z),), split_centre=(0.0, 0.0), cuts=tuple(cuts + pads),
-                    ring=(r_in, r_out), joint=RING_JOINT(rb, hw.SENSOR_RING_HALF_WIDTH), splice_z=-t)
+                    ring=(r_in, r_out), joint=RING_JOINT(rb, hw.SENSOR_RING_HALF_WIDTH), splice_z=-t, profile=prof)
 
 
 def sensor_platform(rec):
@@ -730,10 +752,10 @@ def sensor_platform(rec):
     for k, (mid, _) in enumerate(_gap_positions(ang)):
         cuts.append(g.hole(f"mount {k + 1}", g.polar((0, 0), rp, mid), hw.M4.clearance_d))
     viol = g.annulus_violations("sensor_platform", cuts, (0, 0), r_in, r_out)
-    solid = _cut_all(g.annulus((0, 0), r_in, r_out, t), cuts, -1, t + 2)
+    solid, prof = _plate(g.annulus_2d((0, 0), r_in, r_out), cuts, t)
     return PartSpec("sensor_platform", "Turmell-Meter platform: marker eyelets A, B, C", solid, tuple(viol),
                     (translation(0.0, 0.0, rec.platform_z_mm),), split_centre=(0.0, 0.0), cuts=tuple(cuts),
-                    ring=(r_in, r_out), joint=RING_JOINT(rp, hw.SENSOR_RING_HALF_WIDTH), splice_z=t)
+                    ring=(r_in, r_out), joint=RING_JOINT(rp, hw.SENSOR_RING_HALF_WIDTH), splice_z=t, profile=prof)
 
 
 def sensor_module(rec):
