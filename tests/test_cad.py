@@ -528,6 +528,29 @@ def test_render_is_a_zbuffer_view(built):
     assert ((img[..., 2] > img[..., 0] + 50)).mean() > 0.05  # the plate around it (blue) is drawn too
 
 
+def test_palette_renders_have_the_pixels_of_rgb_renders(part_set, monkeypatch):
+    """A render with at most 256 colours is written as a palette PNG: decoded, pixel for pixel the
+    RGB render of the same view (forced with PALETTE_MAX = 0), in fewer bytes; the assembly too."""
+    from PIL import Image
+
+    from designtool.cad import export
+
+    views = [([p.print_mesh], p.name, export.PART_RENDER_SIZE_PX) for p in part_set[:3]]
+    views.append(([m for _, m in B.assembly_meshes(part_set)], "assembly", export.RENDER_SIZE_PX))
+    pal = [export.render_png(ms, t, size=sz) for ms, t, sz in views]
+    monkeypatch.setattr(export, "PALETTE_MAX", 0)
+    rgb = [export.render_png(ms, t, size=sz) for ms, t, sz in views]
+    modes = []
+    for a, b in zip(pal, rgb):
+        ia, ib = Image.open(io.BytesIO(a)), Image.open(io.BytesIO(b))
+        modes.append(ia.mode)
+        assert ib.mode == "RGB"
+        assert np.array_equal(np.asarray(ia.convert("RGB")), np.asarray(ib))
+        if ia.mode == "P":
+            assert len(a) < len(b)
+    assert modes[0] == "P"  # a part's view has few colours
+
+
 def test_impossible_geometry_lists_every_violation(doc):
     bad = copy.deepcopy(doc)
     for a in bad["anchors"]:

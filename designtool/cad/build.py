@@ -156,9 +156,21 @@ def _pieces(s, k, start, joints):
     return list(zip(g.split_sectors(s.solid - s.marks.solid(), s.split_centre, k, start, joints), plain))
 
 
-def _split(s, printer, mesh=None):
-    """Smallest k in 2..8 whose sectors (and the splice bar) pass every check, or None; ``mesh``
-    (the whole part, without engraving) lets a k whose sectors cannot fit be skipped before building
+def _profile_misses_bed(s, printer):
+    """True when a prism part (``s.profile``) surely needs a split: its profile's vertices (the
+    plan of the extruded solid) fit no turn on the bed less the margin, or it is taller than the bed
+    (the test :func:`~designtool.cad.mesh.print_pose` makes on the whole mesh)."""
+    return s.profile[2] > printer.bed_mm[2] + 1e-9 or not footprint_fits(_profile_xy(s.profile), printer.usable_mm)
+
+
+def _profile_xy(profile):
+    """The vertices (n, 2) of a prism part's 2D profile: the plan points of its solid."""
+    return np.vstack([np.asarray(p, float) for p in profile[0].to_polygons()])
+
+
+def _split(s, printer, xy=None):
+    """Smallest k in 2..8 whose sectors (and the splice bar) pass every check, or None; ``xy``
+    (the plan points of the whole part) lets a k whose sectors cannot fit be skipped before building
     them, and a k is dropped at its first piece that fails."""
     r_in, r_out = s.ring
     for k in range(2, 9):
@@ -166,8 +178,7 @@ def _split(s, printer, mesh=None):
         if plan is None:
             continue
         start, joints = plan
-        if mesh is not None and _sector_too_big(np.asarray(mesh.vertices[:, :2], float), s.split_centre, k, start, joints,
-                                                printer, r_in, r_out):
+        if xy is not None and _sector_too_big(xy, s.split_centre, k, start, joints, printer, r_in, r_out):
             continue
         built = []
         for piece, pl in _pieces(s, k, start, joints):
@@ -210,12 +221,16 @@ def build_part_set(rec: DesignRecord, printer=None, quiet=True):
                          + ("; ..." if len(violations) > 6 else ""))
     out, problems = [], []
     for s in _progress(specs, quiet, "parts"):
+        inst = _instances(s)
+        if s.profile is not None and s.split_centre is not None and _profile_misses_bed(s, printer):
+            # a prism that misses the bed is split in 2D without meshing it whole; its pieces are checked in full
+            _add_split(s, _split(s, printer, _profile_xy(s.profile)), inst, rec, printer, out, problems)
+            continue
         # the plain solid is evaluated first, then the engraved solid from it (the order of evaluation
         # is part of the bytes: manifold3d may fold an unevaluated tree differently). The grooves lie
         # inside the plain footprint, so a part whose plain mesh misses the bed is split without
         # building its whole engraved mesh.
         plain, plain_solid = g.mesh_and_solid(s.solid)
-        inst = _instances(s)
         pose = print_pose(plain, printer)
         if pose[0] is not None or s.split_centre is None:
             mesh = plain
@@ -234,28 +249,33 @@ def build_part_set(rec: DesignRecord, printer=None, quiet=True):
         if not all(checks[k] for k in MESH_CHECKS):
             problems.append(f"{s.name}: failed {', '.join(k for k in MESH_CHECKS if not checks[k])}")
             continue
-        res = _split(s, printer, plain)
-        if res is None:
-            X, Y = printer.usable_mm
-            problems.append(f"{s.name}: no split into 2..8 segments fits the bed less the margin ({X:g} x {Y:g} mm) "
-                            "with walls of at least 2 mm")
-            continue
-        k, start, built, (bar, bc, bdata, bt, bback) = res
-        for i, (pm, c, data, t, back) in enumerate(built):
-            out.append(BuiltPart(s.name, s.description, s.quantity, i, k, data, inst, pm, c, t,
-                                 s.fasteners if i == 0 else (), s.config, back))
-        bar_inst = []
-        for cfg, T in inst:
-            for j in range(k):
-                a = start + 360.0 * j / k
-                bar_inst.append((cfg, T @ P.translation(0.0, 0.0, s.splice_z, a)))
-        out.append(BuiltPart(f"{s.name}_splice", f"splice bar for the {k} butt joints of {s.name}: 2 x M4 each side, nut traps",
-                             k * s.quantity, None, 1, bdata, tuple(bar_inst), bar, bc, bt,
-                             (("M4", P._bolt_length(hw.PLATE_T + (P.platform_ring_t(rec) if "platform_ring" in s.name else hw.PLATE_T)),
-                               4, f"splice bars of {s.name}"),), s.config, bback))
+        _add_split(s, _split(s, printer, np.asarray(plain.vertices[:, :2], float)), inst, rec, printer, out, problems)
     if problems:
         raise ValueError("parts: " + "; ".join(problems))
     return out
+
+
+def _add_split(s, res, inst, rec, printer, out, problems):
+    """Append the pieces and the splice bar of a split (:func:`_split`'s result) to ``out``, or the
+    reason there is none to ``problems``."""
+    if res is None:
+        X, Y = printer.usable_mm
+        problems.append(f"{s.name}: no split into 2..8 segments fits the bed less the margin ({X:g} x {Y:g} mm) "
+                        "with walls of at least 2 mm")
+        return
+    k, start, built, (bar, bc, bdata, bt, bback) = res
+    for i, (pm, c, data, t, back) in enumerate(built):
+        out.append(BuiltPart(s.name, s.description, s.quantity, i, k, data, inst, pm, c, t,
+                             s.fasteners if i == 0 else (), s.config, back))
+    bar_inst = []
+    for cfg, T in inst:
+        for j in range(k):
+            a = start + 360.0 * j / k
+            bar_inst.append((cfg, T @ P.translation(0.0, 0.0, s.splice_z, a)))
+    out.append(BuiltPart(f"{s.name}_splice", f"splice bar for the {k} butt joints of {s.name}: 2 x M4 each side, nut traps",
+                         k * s.quantity, None, 1, bdata, tuple(bar_inst), bar, bc, bt,
+                         (("M4", P._bolt_length(hw.PLATE_T + (P.platform_ring_t(rec) if "platform_ring" in s.name else hw.PLATE_T)),
+                           4, f"splice bars of {s.name}"),), s.config, bback))
 
 
 def assembly_meshes(parts, config=DEFAULT_ASSEMBLY):

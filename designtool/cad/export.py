@@ -125,6 +125,7 @@ TAB10 = np.array([[31, 119, 180], [255, 127, 14], [44, 160, 44], [214, 39, 40], 
                   [227, 119, 194], [127, 127, 127], [188, 189, 34], [23, 190, 207]], float) / 255.0
 RENDER_SIZE_PX = (560, 440)  # the assembly
 PART_RENDER_SIZE_PX = (400, 320)  # one part
+PALETTE_MAX = 256  # a render with at most this many colours is a palette PNG (else RGB): the same pixels
 
 
 def view_frame(elev_deg, azim_deg):
@@ -215,7 +216,7 @@ def render_png(meshes, title, elev=35.0, azim=-60.0, size=RENDER_SIZE_PX, margin
         part.append(np.full(int(front.sum()), k))
     W, H = size
     title_h = 22
-    img = Image.new("RGB", (W, H), (255, 255, 255))
+    idx, lut = np.zeros((H - title_h, W), np.int64), np.array([[255, 255, 255]], np.uint8)  # background only
     if tris and sum(len(t) for t in tris):
         tri, col = np.concatenate(tris), np.concatenate(cols)
         P = np.stack([tri @ right, tri @ up], -1)  # (T, 3, 2) mm
@@ -237,9 +238,27 @@ def render_png(meshes, title, elev=35.0, azim=-60.0, size=RENDER_SIZE_PX, margin
         edge[1:] |= (pid[1:] != pid[:-1]) | (np.abs(zb[1:] - zb[:-1]) > jump)
         edge &= hit
         idx[edge] += len(lut) // 2
-        img.paste(Image.fromarray(lut[idx]), (0, title_h))
-    ImageDraw.Draw(img).text((W / 2, 4), title, fill=(0, 0, 0), anchor="ma", font=_title_font())
+    # the title, anti-aliased in grey, over the white strip above the view
+    strip = Image.new("L", (W, title_h), 255)
+    ImageDraw.Draw(strip).text((W / 2, 4), title, fill=0, anchor="ma", font=_title_font())
+    grey = np.asarray(strip).astype(np.int64)
+    rgb = lut.astype(np.int64)
+    keys = np.concatenate([(rgb[:, 0] << 16) | (rgb[:, 1] << 8) | rgb[:, 2], np.arange(256) * 0x010101])
+    uniq, code = np.unique(keys, return_inverse=True)  # the distinct colours of the view's table and of the greys
+    colours = np.stack([uniq >> 16, (uniq >> 8) & 255, uniq & 255], -1).astype(np.uint8)
+    view = code[idx]
+    title = code[len(lut) + grey]
+    used = np.flatnonzero(np.bincount(view.ravel(), minlength=len(colours)) + np.bincount(title.ravel(), minlength=len(colours)))
+    if len(used) <= PALETTE_MAX:  # only the colours the image shows
+        remap = np.zeros(len(colours), np.int64)
+        remap[used] = np.arange(len(used))
+        colours, view, title = colours[used], remap[view], remap[title]
     buf = io.BytesIO()
+    if len(colours) <= PALETTE_MAX:  # one byte a pixel (PNG palette): the same pixels, a third of the bytes to deflate
+        img = Image.fromarray(np.vstack([title, view]).astype(np.uint8), "P")
+        img.putpalette(colours.tobytes())
+    else:
+        img = Image.fromarray(colours[np.vstack([title, view])], "RGB")
     img.save(buf, format="PNG", compress_level=1)
     return buf.getvalue()
 

@@ -141,10 +141,13 @@ def min_wall_mm(mesh, samples=128, seed=0, solid=None):
     best = float("inf")
     eps = 0.01
     p, d = mesh.triangles_center[idx], mesh.face_normals[idx]
+    length = span + eps  # of every ray; a hit's distance is its fraction of it
     for a, b in zip((p + eps * d).tolist(), (p - span * d).tolist()):  # the rays' ends, computed at once
         hits = solid.ray_cast(a, b)
-        if len(hits) >= 2 and abs(hits[0].distance * (span + eps) - eps) < 1e-3:
-            best = min(best, float(np.linalg.norm(np.asarray(hits[1].position) - np.asarray(hits[0].position))))
+        if len(hits) >= 2:
+            d0 = hits[0].distance * length
+            if abs(d0 - eps) < 1e-3:
+                best = min(best, hits[1].distance * length - d0)
     return best if np.isfinite(best) else float("nan")
 
 
