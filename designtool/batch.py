@@ -344,6 +344,17 @@ def dashboard_link(client, cluster):
         return None
 
 
+def _priority(row):
+    """Dask priority of a row (higher runs first): its stature in mm, a proxy of its build's cost
+    (larger rings are split into more pieces), so the longest builds start first and the run does not end
+    on one long build with the other workers idle (longest-processing-time-first scheduling); rows
+    whose stature cannot be resolved here go last (they fail fast in their task)."""
+    try:
+        return int(round(resolve_height(row.spec)[0]))
+    except ValueError:
+        return 0
+
+
 def _order(results, rows):
     order = {r.patient_id: i for i, r in enumerate(rows)}
     return sorted(results, key=lambda x: order[x["patient_id"]])
@@ -384,7 +395,7 @@ def run_batch(rows, out_root, bed=hw.DEFAULT_BED_MM, jobs=1, do_slice=False, do_
         futures = {}
         for i, r in enumerate(rows):
             f = client.submit(run_row, r, out_root, bed, do_slice, do_validate, renders, force, key=f"row-{i}-{r.patient_id}",
-                              pure=False, retries=retries)
+                              pure=False, retries=retries, priority=_priority(r))
             futures[f] = r
         for f in as_completed(list(futures)):
             r = futures.pop(f)

@@ -82,10 +82,14 @@ def _cut_all(solid, cuts, z0, h):
 
 
 def _plate(outline, cuts, t):
-    """A plate of thickness ``t`` with through ``cuts`` (:class:`~designtool.cad.geometry.Cut`), as a
-    2D profile (Clipper2) and its one extrusion: ``(solid, profile)`` for :class:`PartSpec`."""
-    prof = outline - g.cuts_2d(cuts) if cuts else outline
-    return g.prism(prof, t), (prof, 0.0, float(t))
+    """A plate of thickness ``t`` with through ``cuts`` (:class:`~designtool.cad.geometry.Cut`):
+    ``(solid, profile)`` for :class:`PartSpec`, the 2D profile (Clipper2) and the solid as the outline's
+    prism less the cuts' prism (a boolean manifold3d evaluates only if the solid is used: a split
+    works on the profile)."""
+    if not cuts:
+        return g.prism(outline, t), (outline, 0.0, float(t))
+    holes = g.cuts_2d(cuts)
+    return g.prism(outline, t) - g.prism(holes, t + 2.0, -1.0), (outline - holes, 0.0, float(t))
 
 
 @dataclasses.dataclass(frozen=True)
