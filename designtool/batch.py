@@ -31,6 +31,11 @@ from .patient.ankle import SEXES, PatientSpec, resolve_height  # noqa: F401
 
 DEFAULT_PERCENTILES = (5.0, 50.0, 95.0)
 ALLOWED_FAILURES = 1  # a row may kill one worker (it is rerun); the second death marks it failed
+# The local cluster's housekeeping, less often than Dask's defaults (20 ms, 100 ms, 500 ms): its rows are
+# CPU-bound tasks of about a second, and the checks of an idle 2-worker cluster took 10 % of a core
+# (6 % with these; docs/batch.md)
+LOCAL_CLUSTER_CONFIG = {"distributed.admin.tick.interval": "200ms", "distributed.worker.memory.monitor-interval": "1s",
+                        "distributed.admin.system-monitor.interval": "2s"}
 DEFAULT_RETRIES = 1  # reruns of a row after an unexpected exception (not input or geometry errors)
 PEAK_TENSION_GRID_N = 5  # ROM grid of the peak tension in the index (corners and neutral pose on it)
 MAX_ROWS = 100_000
@@ -321,7 +326,7 @@ def open_client(jobs=1, scheduler=None):
         except (OSError, ValueError, TypeError) as e:  # unreachable, refused, a bad address or file
             raise ValueError(f"scheduler: cannot connect to {s!r} within 20 s ({type(e).__name__})") from None
         return client, None
-    with dask.config.set({"distributed.scheduler.allowed-failures": ALLOWED_FAILURES}):
+    with dask.config.set({"distributed.scheduler.allowed-failures": ALLOWED_FAILURES, **LOCAL_CLUSTER_CONFIG}):
         cluster = LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True, host="127.0.0.1",
                                dashboard_address="127.0.0.1:0" if _dashboard_available() else None,
                                silence_logs=logging.ERROR)

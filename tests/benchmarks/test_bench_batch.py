@@ -8,6 +8,7 @@ timed part. The CPUs are counted honestly: the process's affinity mask, the load
 before the runs (the load after them would count our own workers), and the cores the workers really
 got (their CPU seconds over the wall time). Figures go to results.txt (see conftest.report)."""
 import os
+import re
 import statistics
 import time
 
@@ -95,8 +96,10 @@ def test_dask_overhead_per_task(tmp_path):
 
 def _baseline_paths(monkeypatch):
     """The build as it was before issue 15's speed work (docs/batch.md): the sole plates' post notches
-    as a 3D union of every prism (test_bench_cad._notches_3d) and the written STL read back through
-    trimesh's generic loader (a scene, then one mesh) for every use."""
+    as a 3D union of every prism (test_bench_cad._notches_3d), the written STL read back through
+    trimesh's generic loader (a scene, then one mesh) for every use, and the rings split in 3D (every
+    sector the 3D intersection of the whole engraved solid with a wedge prism: no 2D profile)."""
+    import dataclasses
     import io
 
     import trimesh
@@ -108,20 +111,25 @@ def _baseline_paths(monkeypatch):
     monkeypatch.setattr(P, "_notch_solid", _notches_3d)
     monkeypatch.setattr(B, "load_stl", lambda data: trimesh.load(io.BytesIO(data), file_type="stl", force="mesh"))
     monkeypatch.setattr(B.BuiltPart, "print_mesh", property(lambda p: B.load_stl(p.stl)))
+    in_3d = tuple((lambda b: lambda rec: dataclasses.replace(b(rec), profile=None))(b) for b in P.BUILDERS)
+    monkeypatch.setattr(P, "BUILDERS", in_3d)
 
 
 def test_median_full_build_default_patient(tmp_path, monkeypatch):
     """Issue 15 asks for a full build (design, checks, parts, STL, 3MF, manifest, setup sheet,
     renders) of at most 1.0 s median on one core: reported here in CPU seconds of this process
-    (``process_time``: it counts the TBB worker threads manifold3d runs its booleans on, so it is the
-    CPU the build costs, whatever the cores), with whether the target is met. docs/batch.md says what bounds it. Asserted: the speed-up over the
-    same build on the earlier code paths (:func:`_baseline_paths`), in this process."""
+    (``process_time``; manifold3d's booleans run on this thread, geometry.SERIAL_BOOLEANS, so CPU and
+    wall agree on an idle machine) over 9 builds, with whether the target is met. docs/batch.md says
+    what bounds it. Asserted: the speed-up over the same build on the earlier code paths
+    (:func:`_baseline_paths`), in this process."""
+    from designtool.cad import geometry
+
     def full(i):
         return build(record_of(build_design()), tmp_path / str(i), do_slice=False)
 
     full("warm")
     wall, cpu = [], []
-    for i in range(5):
+    for i in range(9):
         t, c = time.perf_counter(), time.process_time()
         full(i)
         wall.append(time.perf_counter() - t)
@@ -135,9 +143,12 @@ def test_median_full_build_default_patient(tmp_path, monkeypatch):
         base = full("baseline")
         base_cpu = time.process_time() - c
     median = statistics.median(cpu)
-    report("full_build", median_wall_s=statistics.median(wall), median_cpu_s=median,
-           no_renders_wall_s=nr_wall, no_renders_cpu_s=nr_cpu,
+    report("full_build", median_wall_s=statistics.median(wall), median_cpu_s=median, best_cpu_s=min(cpu),
+           serial_booleans=float(geometry.SERIAL_BOOLEANS), no_renders_wall_s=nr_wall, no_renders_cpu_s=nr_cpu,
            earlier_paths_cpu_s=base_cpu, speedup_vs_earlier_paths=base_cpu / median, target_1s_met=float(median <= 1.0),
            load=os.getloadavg()[0])
-    assert sorted(p.name for p in base.iterdir()) == sorted(p.name for p in (tmp_path / "0" / base.name).iterdir())
+    def parts(folder):  # the parts built (a 3D split may choose another segment count: its sampled wall rays differ)
+        return sorted({re.sub(r"_seg\d+of\d+", "", p.name) for p in folder.iterdir()})
+
+    assert parts(base) == parts(tmp_path / "0" / base.name)
     assert base_cpu / median > 2.0
