@@ -612,6 +612,29 @@ def test_mesh_checks_can_fail():
     assert c["bodies"] == 2 and not c["one_body"]
 
 
+def _as_mesh(solid):
+    return g.mesh_and_solid(solid)
+
+
+def test_wall_rays_measure_slivers_not_corners(monkeypatch):
+    """The wall check's rays (every face sampled here): a 1 mm slab and a 5 deg sliver (at most 1.3 mm
+    thick) are thin; a block whose 24-gon hole is cut in half by a plane through its axis at 5 deg
+    (as a ring split through an unused hole is) has no wall under 6 mm, yet a facet of the half hole,
+    whose normal leans past the cut plane, sends a ray that grazes out through the cut face: counted
+    as a wall (the rule before the exit-facing test, WALL_FACING_COS = -1) it reads a false thin wall."""
+    slab, slab_s = _as_mesh(g.box([0, 0, 0], [40, 30, 1]))
+    assert abs(mesh.min_wall_mm(slab, samples=10**6, solid=slab_s) - 1.0) < 1e-6
+    tip = 15.0 * math.tan(math.radians(5.0))
+    wm, ws = _as_mesh(g.prism(m3.CrossSection([[(0.0, 0.0), (15.0, 0.0), (15.0, tip)]]), 10.0))
+    assert mesh.min_wall_mm(wm, samples=10**6, solid=ws) < tip  # measured across the sliver
+    block = g.box([-20, -20, 0], [20, 20, 10]) - g.cylinder(3.0, 12.0, (0.0, 0.0), -1.0)
+    half = block ^ g.prism(m3.CrossSection([[(-60.0, -60.0), (60.0, -60.0), (60.0, 0.0), (-60.0, 0.0)]]).rotate(5.0), 12.0, -1.0)
+    hm, hs = _as_mesh(half)
+    assert mesh.min_wall_mm(hm, samples=10**6, solid=hs) >= 10.0 - 3.0 - 1.0  # rim to the sides, 10 mm height
+    monkeypatch.setattr(mesh, "WALL_FACING_COS", -1.0)
+    assert mesh.min_wall_mm(hm, samples=10**6, solid=hs) < hw.MIN_WALL_MM  # the grazing ray, counted
+
+
 def test_post_notches_leave_no_sliver_between_them():
     # at H = 1539.1 mm (right) two notches of one post came 0.3 mm apart: the wall check refused the patient
     from designtool.cad.build import build_part_set

@@ -122,12 +122,20 @@ def bed_fit(stl, printer):
             "extents_mm": [round(float(v), 3) for v in m.extents]}
 
 
+WALL_FACING_COS = 0.5  # a ray's exit face counts as the far side of a wall if it faces within 60 deg of the ray
+
+
 def min_wall_mm(mesh, samples=128, seed=0, solid=None):
     """Smallest local thickness at sampled faces: a ray from each face centroid along the inward
     normal to the next surface (manifold3d ``ray_cast`` on the mesh as written; it also refuses a
-    mesh that is not a manifold). ``solid``: the manifold the mesh was read from, in the mesh's own
-    frame (:func:`designtool.cad.geometry.mesh_and_solid`), cast on directly instead of rebuilt from
-    the mesh (the same vertices before float32 rounding: walls agree to 1e-4 mm)."""
+    mesh that is not a manifold). The exit counts as a wall when its face is turned towards the ray
+    (outward normal within 60 deg of the ray, :data:`WALL_FACING_COS`): between two faces that meet
+    at an angle alpha of material, that holds for alpha <= 60 deg (a sliver, a knife edge: measured),
+    not at a 90 deg corner, where a ray from a facet of a hole cut in half by a split grazes along the
+    cut face and leaves through it (a false 1.5 mm "wall" that made splits of more pieces).
+    ``solid``: the manifold the mesh was read from, in the mesh's own frame
+    (:func:`designtool.cad.geometry.mesh_and_solid`), cast on directly instead of rebuilt from the mesh
+    (the same vertices before float32 rounding: walls agree to 1e-4 mm)."""
     import manifold3d as m3
 
     if solid is None:
@@ -142,12 +150,14 @@ def min_wall_mm(mesh, samples=128, seed=0, solid=None):
     eps = 0.01
     p, d = mesh.triangles_center[idx], mesh.face_normals[idx]
     length = span + eps  # of every ray; a hit's distance is its fraction of it
-    for a, b in zip((p + eps * d).tolist(), (p - span * d).tolist()):  # the rays' ends, computed at once
+    for a, b, (nx, ny, nz) in zip((p + eps * d).tolist(), (p - span * d).tolist(), d.tolist()):  # rays' ends at once
         hits = solid.ray_cast(a, b)
         if len(hits) >= 2:
             d0 = hits[0].distance * length
             if abs(d0 - eps) < 1e-3:
-                best = min(best, hits[1].distance * length - d0)
+                ex, ey, ez = hits[1].normal
+                if -(ex * nx + ey * ny + ez * nz) >= WALL_FACING_COS:  # the ray runs along -n
+                    best = min(best, hits[1].distance * length - d0)
     return best if np.isfinite(best) else float("nan")
 
 
