@@ -682,18 +682,23 @@ def test_notches_united_in_2d_are_the_3d_union(rec):
     assert np.allclose(one.bounding_box(), ref.bounding_box(), atol=1e-9)
 
 
-@pytest.mark.parametrize("builder", ["platform_ring", "sensor_base", "reconfigurable_base_ring", "reconfigurable_platform_ring"])
+@pytest.mark.parametrize("builder", ["platform_ring", "sensor_base", "shank_base", "reconfigurable_base_ring",
+                                     "reconfigurable_platform_ring"])
 def test_sectors_cut_in_2d_are_the_3d_sectors(rec, builder):
     """A prism part (``PartSpec.profile``) is split in 2D (docs/batch.md): each sector, plain and
     engraved, is the same solid as manifold3d's 3D intersection of the whole part (engraved) with the
     sector's wedge prism, the way it was cut before."""
     s = getattr(P, builder)(rec)
     assert s.profile is not None
-    prof, z0, h = s.profile
-    assert abs(g.prism(prof, h, z0).volume() - s.solid.volume()) < 1e-9 * s.solid.volume()  # the profile is the solid
+    stack = m3.Manifold.batch_boolean([g.prism(cs, h, z0) for cs, z0, h in (s.profile,) + s.raised], m3.OpType.Add)
+    assert abs(stack.volume() - s.solid.volume()) < 1e-7 * s.solid.volume()  # the layers are the solid
+    assert (stack - s.solid).volume() < 1e-7 * s.solid.volume() and (s.solid - stack).volume() < 1e-7 * s.solid.volume()
     r_in, r_out = s.ring
-    k = 3
-    start, joints = g.split_plan(s.split_centre, k, list(s.cuts), s.joint, r_in, r_out, s.start_candidates, s.through_ok)
+    for k in (3, 4, 2):  # the first count with a plan (the shank base has none in 3)
+        plan = g.split_plan(s.split_centre, k, list(s.cuts), s.joint, r_in, r_out, s.start_candidates, s.through_ok)
+        if plan is not None:
+            break
+    start, joints = plan
     got = B._pieces(s, k, start, joints)
     engraved = s.solid if s.marks is None else s.solid - s.marks.solid()
     ref_marked = g.split_sectors(engraved, s.split_centre, k, start, joints)

@@ -145,7 +145,7 @@ def _pieces(s, k, start, joints):
     so that a groove the cut crosses is cut through), else the 3D sectors of the solid and of the
     engraved solid."""
     if s.profile is not None:
-        plain = g.split_profile(s.profile, s.split_centre, k, start, joints)
+        plain = g.split_profile(s.profile, s.split_centre, k, start, joints, s.raised)
         if s.marks is None:
             return [(p, p) for p in plain]
         clips = g.sector_wedges(s.split_centre, k, start, widen_deg=1.0)
@@ -157,15 +157,17 @@ def _pieces(s, k, start, joints):
 
 
 def _profile_misses_bed(s, printer):
-    """True when a prism part (``s.profile``) surely needs a split: its profile's vertices (the
-    plan of the extruded solid) fit no turn on the bed less the margin, or it is taller than the bed
-    (the test :func:`~designtool.cad.mesh.print_pose` makes on the whole mesh)."""
-    return s.profile[2] > printer.bed_mm[2] + 1e-9 or not footprint_fits(_profile_xy(s.profile), printer.usable_mm)
+    """True when a stack of prisms (``s.profile`` and ``s.raised``) surely needs a split: its layers'
+    vertices (the plan of the solid) fit no turn on the bed less the margin, or it is taller than the
+    bed (the test :func:`~designtool.cad.mesh.print_pose` makes on the whole mesh)."""
+    layers = (s.profile,) + tuple(s.raised)
+    height = max(z0 + h for _, z0, h in layers) - min(z0 for _, z0, _ in layers)
+    return height > printer.bed_mm[2] + 1e-9 or not footprint_fits(_profile_xy(s), printer.usable_mm)
 
 
-def _profile_xy(profile):
-    """The vertices (n, 2) of a prism part's 2D profile: the plan points of its solid."""
-    return np.vstack([np.asarray(p, float) for p in profile[0].to_polygons()])
+def _profile_xy(s):
+    """The vertices (n, 2) of every layer of a stack of prisms: the plan points of its solid."""
+    return np.vstack([np.asarray(p, float) for cs, _, _ in (s.profile,) + tuple(s.raised) for p in cs.to_polygons()])
 
 
 def _split(s, printer, xy=None):
@@ -224,7 +226,7 @@ def build_part_set(rec: DesignRecord, printer=None, quiet=True):
         inst = _instances(s)
         if s.profile is not None and s.split_centre is not None and _profile_misses_bed(s, printer):
             # a prism that misses the bed is split in 2D without meshing it whole; its pieces are checked in full
-            _add_split(s, _split(s, printer, _profile_xy(s.profile)), inst, rec, printer, out, problems)
+            _add_split(s, _split(s, printer, _profile_xy(s)), inst, rec, printer, out, problems)
             continue
         # the plain solid is evaluated first, then the engraved solid from it (the order of evaluation
         # is part of the bytes: manifold3d may fold an unevaluated tree differently). The grooves lie

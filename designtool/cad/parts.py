@@ -53,6 +53,7 @@ class PartSpec:
     fasteners: tuple = ()  # (fastener name, length_mm, count per instance, what) for the BOM
     marks: "Engraving | None" = None  # engraving grooves cut from ``solid`` when written
     profile: tuple | None = None  # (CrossSection, z0, h) when ``solid`` is exactly that prism: a split is then cut in 2D
+    raised: tuple = ()  # ((CrossSection, z0, h), ...): prisms standing on ``profile``, ``solid`` their union with it
     instance_configs: tuple = ()  # configuration of each placement (default: ``config`` for all)
 
     def instances(self, config):
@@ -701,9 +702,14 @@ def shank_base(rec):
     solid = solid + m3.Manifold.batch_boolean(bosses, m3.OpType.Add)
     solid = _cut_all(solid, cuts, -1, t + hw.BOWDEN_BOSS_H + 2)
     boss_cuts = [g.hole(f"Bowden boss {i + 1}", p, hw.BOWDEN_BOSS_D) for i, p in enumerate(anchors)]
+    holes = g.cuts_2d(cuts)  # the same solid as a stack of prisms: the plate, the bosses on it (0.5 mm into it)
+    boss_2d = m3.CrossSection.batch_boolean([m3.CrossSection.circle(hw.BOWDEN_BOSS_D / 2, hw.SEGMENTS_SMALL).translate(
+        [float(p[0]), float(p[1])]) for p in anchors], m3.OpType.Add)
     return PartSpec("shank_base", "shank ring: 4 Bowden-guided anchors at the design angles, strap slots, centering guides, M8 bolts",
                     solid, tuple(viol), (translation(piv[0], piv[1], 0.0),), config="fixed", split_centre=(0.0, 0.0),
-                    cuts=tuple(cuts + boss_cuts), ring=(r_in, r_out), joint=RING_JOINT(r, hwid), splice_z=-t)
+                    cuts=tuple(cuts + boss_cuts), ring=(r_in, r_out), joint=RING_JOINT(r, hwid), splice_z=-t,
+                    profile=(g.annulus_2d((0, 0), r_in, r_out) - holes, 0.0, float(t)),
+                    raised=((boss_2d - holes, t - 0.5, hw.BOWDEN_BOSS_H + 0.5),))
 
 
 SENSOR_BASE_Z = -hw.PLATE_T - hw.PLATE_T  # under the shank base and its splice bars
