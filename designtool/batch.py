@@ -350,7 +350,8 @@ def dashboard_link(client, cluster):
 
 
 def _priority(row):
-    """Dask priority of a row (higher runs first): its stature in mm, a proxy of its build's cost
+    """Dask priority of a row (higher runs first; rows are also submitted in this order, as a free
+    worker takes the first task that arrives): its stature in mm, a proxy of its build's cost
     (larger rings are split into more pieces), so the longest builds start first and the run does not end
     on one long build with the other workers idle (longest-processing-time-first scheduling); rows
     whose stature cannot be resolved here go last (they fail fast in their task)."""
@@ -398,9 +399,11 @@ def run_batch(rows, out_root, bed=hw.DEFAULT_BED_MM, jobs=1, do_slice=False, do_
             on_start(f"dask scheduler {client.scheduler.address}" + (f", dashboard {link}" if link else ""))
         bar = tqdm(total=len(rows), disable=not progress, file=sys.stderr, desc="batch", unit="patient")
         futures = {}
-        for i, r in enumerate(rows):
+        prio = [_priority(r) for r in rows]
+        for i in sorted(range(len(rows)), key=lambda i: (-prio[i], i)):  # tallest first (a free worker takes the first)
+            r = rows[i]
             f = client.submit(run_row, r, out_root, bed, do_slice, do_validate, renders, force, key=f"row-{i}-{r.patient_id}",
-                              pure=False, retries=retries, priority=_priority(r))
+                              pure=False, retries=retries, priority=prio[i])
             futures[f] = r
         for f in as_completed(list(futures)):
             r = futures.pop(f)

@@ -262,3 +262,29 @@ def test_existing_scheduler_by_address_and_by_file(tmp_path, serial):
                 p.wait(30)
             except subprocess.TimeoutExpired:
                 p.kill()
+
+
+def test_tallest_rows_start_first(cluster, tmp_path):
+    """Rows are submitted tallest first with their stature as Dask priority (longest builds first): on
+    the 2-worker cluster the two tallest rows start first and the two shortest in the second half,
+    whatever the row order (Dask's
+    task stream: start times); a row whose stature cannot be resolved gets the lowest priority. The
+    rows stop at once (a bed below the allowed range, or the design's own checks), so only the order is
+    exercised."""
+    from distributed import get_task_stream
+
+    from designtool.patient import anthropometry
+
+    assert batch._priority(batch.Row("a", PatientSpec(height_mm=1800.0))) == 1800
+    male95 = anthropometry.stature_model("male").height_mm(95.0)
+    assert batch._priority(batch.Row("b", PatientSpec(sex="male", percentile=95.0))) == round(male95)
+    assert batch._priority(batch.Row("c", PatientSpec(percentile=50.0))) == 0  # no sex: unresolved here
+    heights = [1500.0, 1900.0, 1650.0, 1800.0, 1550.0, 2000.0]
+    rows = [batch.Row(f"H{int(h)}", PatientSpec(height_mm=h)) for h in heights]
+    with get_task_stream(cluster) as ts:
+        res = batch.run_batch(rows, tmp_path / "out", bed=(10.0, 10.0, 10.0), client=cluster, progress=False)
+    assert all(r["status"] in ("FAILED", "checks FAILED, not built") for r in res)  # nothing built: quick tasks
+    start = {t["key"]: min(s["start"] for s in t["startstops"] if s["action"] == "compute") for t in ts.data}
+    order = [int(k.rsplit("-H", 1)[1]) for k in sorted(start, key=start.get)]
+    assert sorted(order) == sorted(int(h) for h in heights)
+    assert set(order[:2]) == {2000, 1900} and {1550, 1500} <= set(order[3:]), order  # tasks of ms: the tail may swap

@@ -60,6 +60,8 @@ def test_batch12_1_vs_2_workers(tmp_path):
     t2 = time.perf_counter() - t0
     report("cad_batch12", batch12_1worker_s=t1, batch12_2workers_s=t2, speedup_2_workers=t1 / t2, cpus=cpus(),
            free_cores=free)
-    if free < 1.8:  # two workers cannot run at once on a machine that others keep busy
-        pytest.skip(f"speed-up {t1 / t2:.2f}x not judged: {free:.1f} free cores of {cpus()}")
-    assert t1 / t2 > 1.6
+    # the command as a user runs it: jobs=2 includes starting and closing its LocalCluster (a few seconds
+    # of 12 rows), so the ratio is below the warmed-cluster figure of test_bench_batch (judged there, >= 1.8)
+    if cpus() < 2:
+        pytest.skip("one CPU: two workers cannot run at once")
+    assert t1 / t2 > 1.2
