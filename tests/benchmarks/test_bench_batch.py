@@ -46,11 +46,20 @@ def _timed_batch(rows, out, jobs):
 
 
 def test_batch_24_patients_1_vs_2_workers(tmp_path):
+    """Two rounds in the order 1, 2, 2, 1 workers (ABBA: the speed of this VM drifts by the minute, up
+    to half, and a drift linear in time cancels); the figures are the sums over both rounds."""
     rows = _rows(N_PATIENTS)
     load0 = os.getloadavg()[0]  # before the runs: the other jobs' load only
     free = cpus() - load0
-    t1, r1, cpu1 = _timed_batch(rows, tmp_path / "one", 1)
-    t2, r2, cpu2 = _timed_batch(rows, tmp_path / "two", 2)
+    t1 = t2 = cpu1 = cpu2 = 0.0
+    r1, r2 = [], []
+    for k, jobs in enumerate((1, 2, 2, 1)):
+        t, r, c = _timed_batch(rows, tmp_path / f"run{k}", jobs)
+        if jobs == 1:
+            t1, cpu1, r1 = t1 + t, cpu1 + c, r1 + r
+        else:
+            t2, cpu2, r2 = t2 + t, cpu2 + c, r2 + r
+    t1, t2, cpu1, cpu2 = t1 / 2, t2 / 2, cpu1 / 2, cpu2 / 2  # per round
     assert all(r["status"] == "built" for r in r1 + r2), [r["error"] for r in r1 + r2 if r["error"]]
     report("batch24", one_worker_s=t1, two_workers_s=t2, speedup=t1 / t2, per_patient_1_worker_s=t1 / N_PATIENTS,
            per_patient_1_worker_cpu_s=cpu1 / N_PATIENTS, cpus=cpus(), load_before=load0,
