@@ -612,24 +612,20 @@ def test_mesh_checks_can_fail():
     assert c["bodies"] == 2 and not c["one_body"]
 
 
-def _as_mesh(solid):
-    return g.mesh_and_solid(solid)
-
-
 def test_wall_rays_measure_slivers_not_corners(monkeypatch):
     """The wall check's rays (every face sampled here): a 1 mm slab and a 5 deg sliver (at most 1.3 mm
     thick) are thin; a block whose 24-gon hole is cut in half by a plane through its axis at 5 deg
     (as a ring split through an unused hole is) has no wall under 6 mm, yet a facet of the half hole,
     whose normal leans past the cut plane, sends a ray that grazes out through the cut face: counted
     as a wall (the rule before the exit-facing test, WALL_FACING_COS = -1) it reads a false thin wall."""
-    slab, slab_s = _as_mesh(g.box([0, 0, 0], [40, 30, 1]))
+    slab, slab_s = g.mesh_and_solid(g.box([0, 0, 0], [40, 30, 1]))
     assert abs(mesh.min_wall_mm(slab, samples=10**6, solid=slab_s) - 1.0) < 1e-6
     tip = 15.0 * math.tan(math.radians(5.0))
-    wm, ws = _as_mesh(g.prism(m3.CrossSection([[(0.0, 0.0), (15.0, 0.0), (15.0, tip)]]), 10.0))
+    wm, ws = g.mesh_and_solid(g.prism(m3.CrossSection([[(0.0, 0.0), (15.0, 0.0), (15.0, tip)]]), 10.0))
     assert mesh.min_wall_mm(wm, samples=10**6, solid=ws) < tip  # measured across the sliver
     block = g.box([-20, -20, 0], [20, 20, 10]) - g.cylinder(3.0, 12.0, (0.0, 0.0), -1.0)
     half = block ^ g.prism(m3.CrossSection([[(-60.0, -60.0), (60.0, -60.0), (60.0, 0.0), (-60.0, 0.0)]]).rotate(5.0), 12.0, -1.0)
-    hm, hs = _as_mesh(half)
+    hm, hs = g.mesh_and_solid(half)
     assert mesh.min_wall_mm(hm, samples=10**6, solid=hs) >= 10.0 - 3.0 - 1.0  # rim to the sides, 10 mm height
     monkeypatch.setattr(mesh, "WALL_FACING_COS", -1.0)
     assert mesh.min_wall_mm(hm, samples=10**6, solid=hs) < hw.MIN_WALL_MM  # the grazing ray, counted
@@ -715,17 +711,28 @@ def test_sectors_cut_in_2d_are_the_3d_sectors(rec, builder):
 
 
 def test_booleans_run_on_one_thread_and_the_mask_is_restored():
-    """manifold3d's pool is sized to one thread at import (geometry.SERIAL_BOOLEANS) and the process
-    keeps every CPU it had; a build's bytes are those of the default multi-thread pool (a fresh
-    process with DESIGNTOOL_PARALLEL_BOOLEANS=1, compared STL for STL)."""
-    if not hasattr(os, "sched_getaffinity"):
-        pytest.skip("no CPU affinity masks on this system")
-    assert g.SERIAL_BOOLEANS is True
-    code = ("import os, sys, hashlib; import designtool.cad.geometry as g; from designtool.cad import build as B, parts as P; "
-            "from designtool.design import build_design; from designtool.io.manifest import record_of; "
-            "P.BUILDERS = (P.reconfigurable_base_ring, P.platform_bridge); "
-            "print(g.SERIAL_BOOLEANS, len(os.sched_getaffinity(0)), "
-            "' '.join(hashlib.sha256(p.stl).hexdigest()[:16] for p in B.build_part_set(record_of(build_design()))))")
+    """manifold3d's pool is sized to one thread when designtool's geometry is first imported, also
+    from a thread that is not the main one (a Dask worker imports it on its task thread): a fresh
+    process imports it on a new thread and runs a large boolean; with the default pool
+    (DESIGNTOOL_PARALLEL_BOOLEANS=1) that starts a pool thread more than serial does, and both the
+    main and the calling thread keep every CPU. The build's bytes are those of the default pool
+    (a ring and the bridge, STL for STL)."""
+    if not hasattr(os, "sched_getaffinity") or len(os.sched_getaffinity(0)) < 2:
+        pytest.skip("needs CPU affinity masks and two CPUs")
+    code = ("import os, threading, hashlib\n"
+            "def work():\n"
+            "    n0 = len(os.listdir('/proc/self/task'))\n"
+            "    import designtool.cad.geometry as g\n"
+            "    import manifold3d as m3\n"
+            "    from designtool.cad import build as B, parts as P\n"
+            "    from designtool.design import build_design\n"
+            "    from designtool.io.manifest import record_of\n"
+            "    (m3.Manifold.sphere(1.0, 256) - m3.Manifold.sphere(1.0, 256).translate([0.5, 0, 0])).num_tri()\n"
+            "    n1 = len(os.listdir('/proc/self/task'))\n"
+            "    P.BUILDERS = (P.reconfigurable_base_ring, P.platform_bridge)\n"
+            "    stl = [hashlib.sha256(p.stl).hexdigest()[:16] for p in B.build_part_set(record_of(build_design()))]\n"
+            "    print(n1 - n0, len(os.sched_getaffinity(os.getpid())), len(os.sched_getaffinity(0)), *stl)\n"
+            "t = threading.Thread(target=work); t.start(); t.join()\n")
     env = dict(os.environ)
     out = {}
     for par in ("0", "1"):
@@ -733,6 +740,7 @@ def test_booleans_run_on_one_thread_and_the_mask_is_restored():
         r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=300)
         assert r.returncode == 0, r.stderr
         out[par] = r.stdout.split()
-    assert out["0"][:2] == ["True", str(len(os.sched_getaffinity(0)))]  # serial, every CPU kept
-    assert out["1"][0] == "False"
-    assert out["0"][2:] == out["1"][2:] and len(out["0"]) > 4
+    cpus = str(len(os.sched_getaffinity(0)))
+    assert out["0"][1:3] == [cpus, cpus]  # the main and the calling thread keep every CPU
+    assert int(out["0"][0]) < int(out["1"][0])  # threads started by the import and a large boolean: no pool thread
+    assert out["0"][3:] == out["1"][3:] and len(out["0"]) > 4

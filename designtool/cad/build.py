@@ -43,7 +43,7 @@ from . import geometry as g
 from . import hardware as hw
 from . import parts as P
 from . import printers, slicer, strength
-from .mesh import MESH_CHECKS, bed_fit, check_mesh, footprint_fits, load_stl, print_pose, stl_bytes, wall_checks
+from .mesh import MESH_CHECKS, bed_fit, check_mesh, footprint_fits, load_stl, plan_fits, print_pose, stl_bytes, wall_checks
 
 ASSEMBLIES = P.CONFIGS
 BUILD_HEIGHT_RANGE_MM = (1200.0, 2500.0)  # heights the part set is built for (below: strap slots and guides of the
@@ -156,13 +156,13 @@ def _pieces(s, k, start, joints):
     return list(zip(g.split_sectors(s.solid - s.marks.solid(), s.split_centre, k, start, joints), plain))
 
 
-def _profile_misses_bed(s, printer):
-    """True when a stack of prisms (``s.profile`` and ``s.raised``) surely needs a split: its layers'
-    vertices (the plan of the solid) fit no turn on the bed less the margin, or it is taller than the
-    bed (the test :func:`~designtool.cad.mesh.print_pose` makes on the whole mesh)."""
+def _profile_misses_bed(s, xy, printer):
+    """True when a stack of prisms (``s.profile`` and ``s.raised``, plan points ``xy``) surely needs
+    a split: the test :func:`~designtool.cad.mesh.print_pose` makes on the whole mesh
+    (:func:`~designtool.cad.mesh.plan_fits`), made on the layers."""
     layers = (s.profile,) + tuple(s.raised)
     height = max(z0 + h for _, z0, h in layers) - min(z0 for _, z0, _ in layers)
-    return height > printer.bed_mm[2] + 1e-9 or not footprint_fits(_profile_xy(s), printer.usable_mm)
+    return not plan_fits(xy, height, printer)
 
 
 def _profile_xy(s):
@@ -224,9 +224,10 @@ def build_part_set(rec: DesignRecord, printer=None, quiet=True):
     out, problems = [], []
     for s in _progress(specs, quiet, "parts"):
         inst = _instances(s)
-        if s.profile is not None and s.split_centre is not None and _profile_misses_bed(s, printer):
+        xy = None if s.profile is None or s.split_centre is None or s.bodies != 1 else _profile_xy(s)
+        if xy is not None and _profile_misses_bed(s, xy, printer):
             # a prism that misses the bed is split in 2D without meshing it whole; its pieces are checked in full
-            _add_split(s, _split(s, printer, _profile_xy(s)), inst, rec, printer, out, problems)
+            _add_split(s, _split(s, printer, xy), inst, rec, printer, out, problems)
             continue
         # the plain solid is evaluated first, then the engraved solid from it (the order of evaluation
         # is part of the bytes: manifold3d may fold an unevaluated tree differently). The grooves lie

@@ -16,24 +16,30 @@ PARALLEL_BOOLEANS_ENV = "DESIGNTOOL_PARALLEL_BOOLEANS"  # "1": leave manifold3d'
 def _serial_booleans():
     """Size manifold3d's oneTBB pool to one thread, before its first boolean in this process.
 
-    oneTBB sizes its pool from the CPU affinity mask of the thread that first uses it; the mask is
-    narrowed to one CPU for a tiny boolean and restored at once, so the process still runs on every
-    CPU. Measured on the default build (docs/batch.md): the same wall time as the default pool, 20 %
+    oneTBB sizes its pool, at its first use, from the CPU affinity mask of the process (on Linux: of its
+    main thread, ``sched_getaffinity(getpid())``); that mask and the calling thread's (the first
+    boolean may run on another thread: a Dask worker's task thread) are narrowed to one CPU for a tiny
+    boolean and restored at once, so the process still runs on every CPU. Measured on the default build (docs/batch.md): the same wall time as the default pool, 20 %
     less CPU (the pool's threads spin), and a Dask worker with one thread then uses one core, as
     Dask's own defaults do for OpenMP / BLAS pools. Returns False (default pool) on a system without
     affinity masks or with ``DESIGNTOOL_PARALLEL_BOOLEANS=1``. No effect if manifold3d ran a boolean
     before this module was imported (the pool is sized then)."""
     if os.environ.get(PARALLEL_BOOLEANS_ENV) == "1" or not hasattr(os, "sched_setaffinity"):
         return False
-    mask = os.sched_getaffinity(0)
+    ids = (0, os.getpid())  # this thread, the main thread (the same when called on it)
+    masks = [os.sched_getaffinity(i) for i in ids]
     try:
-        os.sched_setaffinity(0, {min(mask)})
+        for i in ids:
+            os.sched_setaffinity(i, {min(masks[0])})
     except OSError:
+        for i, m in zip(ids, masks):
+            os.sched_setaffinity(i, m)
         return False
     try:
         (m3.Manifold.cube([1.0, 1.0, 1.0]) - m3.Manifold.cube([1.0, 1.0, 1.0]).translate([0.5, 0.5, 0.5])).num_tri()
     finally:
-        os.sched_setaffinity(0, mask)
+        for i, m in zip(ids, masks):
+            os.sched_setaffinity(i, m)
     return True
 
 
@@ -60,10 +66,6 @@ def annulus_2d(centre, r_in, r_out):
     outer = m3.CrossSection.circle(r_out, hw.SEGMENTS_LARGE)
     inner = m3.CrossSection.circle(r_in, hw.SEGMENTS_LARGE)
     return (outer - inner).translate([float(centre[0]), float(centre[1])])
-
-
-def annulus(centre, r_in, r_out, h, z0=0.0):
-    return prism(annulus_2d(centre, r_in, r_out), h, z0)
 
 
 def box(lo, hi):
@@ -244,7 +246,9 @@ _PLAN_CHUNK = 48  # start candidates whose ray distances are evaluated in one ve
 
 def split_sectors(solid, centre, k, start_deg, joint_cuts=()):
     """Split ``solid`` into ``k`` angular sectors about ``centre`` by radial cuts (butt joints);
-    ``joint_cuts`` are drilled first (splice-bar bolt holes beside each cut)."""
+    ``joint_cuts`` are drilled first (splice-bar bolt holes beside each cut). In 3D: for a part
+    without a 2D profile (every shipped ring has one: :func:`split_profile`), and the reference the
+    tests and the benchmark's earlier paths compare the 2D split with."""
     bb = solid.bounding_box()
     z0, h = bb[2] - 1.0, bb[5] - bb[2] + 2.0
     if joint_cuts:
@@ -252,9 +256,9 @@ def split_sectors(solid, centre, k, start_deg, joint_cuts=()):
     return [solid ^ prism(w, h, z0) for w in sector_wedges(centre, k, start_deg)]
 
 
-def sector_wedges(centre, k, start_deg, big=2000.0, widen_deg=0.0):
-    """The 2D wedges of the ``k`` sectors of :func:`split_sectors` (``widen_deg`` more on each side)."""
-    return [_wedge(centre, start_deg + 360.0 * i / k - widen_deg, start_deg + 360.0 * (i + 1) / k + widen_deg, big)
+def sector_wedges(centre, k, start_deg, widen_deg=0.0):
+    """The 2D wedges (radius 2 m) of the ``k`` sectors of a split (``widen_deg`` more on each side)."""
+    return [_wedge(centre, start_deg + 360.0 * i / k - widen_deg, start_deg + 360.0 * (i + 1) / k + widen_deg, 2000.0)
             for i in range(k)]
 
 

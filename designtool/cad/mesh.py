@@ -56,6 +56,13 @@ def footprint_fits(xy, usable_xy):
     return bool(_turn_slack(xy, usable_xy).max() >= 0)
 
 
+def plan_fits(xy, height_mm, printer):
+    """True when a part of plan points ``xy`` (n, 2) and height ``height_mm`` fits the printer: not
+    taller than the bed, and some turn of :func:`best_turn_deg` fits the bed less the margin (the test
+    of :func:`print_pose`)."""
+    return height_mm <= printer.bed_mm[2] + 1e-9 and footprint_fits(xy, printer.usable_mm)
+
+
 def best_turn_deg(mesh, usable_xy):
     """Turn about +z (deg, right-handed, applied as ``rz(turn) @ v``) with the largest slack on the
     usable bed, 0 and 90 preferred on ties; None if no turn fits."""
@@ -83,7 +90,7 @@ def lay_flat(mesh):
 def print_pose(mesh, printer):
     """(mesh on the bed, turn_deg) or (None, None) if it does not fit the bed less the margin."""
     m = lay_flat(mesh)
-    if m.extents[2] > printer.bed_mm[2] + 1e-9:
+    if m.extents[2] > printer.bed_mm[2] + 1e-9:  # plan_fits' height test (the turn is wanted here, not only a yes)
         return None, None
     turn = best_turn_deg(m, printer.usable_mm)
     if turn is None:

@@ -697,19 +697,16 @@ def shank_base(rec):
         cuts.append(g.Cut(f"strap slot {k + 1}", tuple(g.polar((0, 0), rs, a0)), tuple(g.polar((0, 0), rs, a1)),
                           hw.STRAP_SLOT_W / 2))
     viol = g.annulus_violations("shank_base", cuts, (0, 0), r_in, r_out)
-    solid = g.annulus((0, 0), r_in, r_out, t)
-    bosses = [g.cylinder(hw.BOWDEN_BOSS_D / 2, hw.BOWDEN_BOSS_H + 0.5, p, t - 0.5) for p in anchors]
-    solid = solid + m3.Manifold.batch_boolean(bosses, m3.OpType.Add)
-    solid = _cut_all(solid, cuts, -1, t + hw.BOWDEN_BOSS_H + 2)
     boss_cuts = [g.hole(f"Bowden boss {i + 1}", p, hw.BOWDEN_BOSS_D) for i, p in enumerate(anchors)]
-    holes = g.cuts_2d(cuts)  # the same solid as a stack of prisms: the plate, the bosses on it (0.5 mm into it)
-    boss_2d = m3.CrossSection.batch_boolean([m3.CrossSection.circle(hw.BOWDEN_BOSS_D / 2, hw.SEGMENTS_SMALL).translate(
-        [float(p[0]), float(p[1])]) for p in anchors], m3.OpType.Add)
+    # a stack of prisms: the plate, and the Bowden bosses standing on it (0.5 mm into it), every cut through both
+    holes = g.cuts_2d(cuts)
+    plate = (g.annulus_2d((0, 0), r_in, r_out) - holes, 0.0, float(t))
+    bosses = (g.cuts_2d(boss_cuts) - holes, t - 0.5, hw.BOWDEN_BOSS_H + 0.5)
+    solid = g.prism(plate[0], plate[2], plate[1]) + g.prism(bosses[0], bosses[2], bosses[1])
     return PartSpec("shank_base", "shank ring: 4 Bowden-guided anchors at the design angles, strap slots, centering guides, M8 bolts",
                     solid, tuple(viol), (translation(piv[0], piv[1], 0.0),), config="fixed", split_centre=(0.0, 0.0),
                     cuts=tuple(cuts + boss_cuts), ring=(r_in, r_out), joint=RING_JOINT(r, hwid), splice_z=-t,
-                    profile=(g.annulus_2d((0, 0), r_in, r_out) - holes, 0.0, float(t)),
-                    raised=((boss_2d - holes, t - 0.5, hw.BOWDEN_BOSS_H + 0.5),))
+                    profile=plate, raised=(bosses,))
 
 
 SENSOR_BASE_Z = -hw.PLATE_T - hw.PLATE_T  # under the shank base and its splice bars

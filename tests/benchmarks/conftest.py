@@ -27,6 +27,19 @@ def free_cores():
     return cpus() - os.getloadavg()[0]
 
 
+def machine_busy_s():
+    """CPU seconds the whole machine has been busy (every process, and time the hypervisor stole), from
+    /proc/stat; None where there is none. Less our own processes' CPU over a run, it is what other
+    jobs took from it."""
+    try:
+        with open("/proc/stat") as fh:
+            f = [int(x) for x in fh.readline().split()[1:]]
+    except (OSError, ValueError):
+        return None
+    user, nice, system, idle, iowait, irq, softirq, steal = (f + [0] * 8)[:8]
+    return (user + nice + system + irq + softirq + steal) / os.sysconf("SC_CLK_TCK")
+
+
 def report(name, **figures):
     line = f"BENCH {name}: " + ", ".join(f"{k} = {v:.4g}" for k, v in figures.items())
     print(line)

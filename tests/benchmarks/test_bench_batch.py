@@ -13,7 +13,7 @@ import statistics
 import time
 
 import pytest
-from conftest import cpus, report
+from conftest import cpus, machine_busy_s, report
 from designtool import batch
 from designtool.cad.build import build
 from designtool.design import build_design
@@ -30,16 +30,22 @@ def _rows(n):
 
 
 def _timed_batch(rows, out, jobs):
-    """(wall s, rows, CPU s of the workers) of a batch on ``jobs`` warmed workers."""
+    """(wall s, rows, CPU s of the workers, CPU s other jobs took meanwhile) of a batch on ``jobs``
+    warmed workers (others: the machine's busy time less the workers' and this process's, which holds
+    the scheduler; None without /proc/stat)."""
     client, cluster = batch.open_client(jobs=jobs)
     try:
         client.run(batch.warm)
         c0 = client.run(time.process_time)
+        m0, b0 = time.process_time(), machine_busy_s()
         t = time.perf_counter()
         res = batch.run_batch(rows, out, client=client, progress=False, force=True)
         wall = time.perf_counter() - t
+        m1, b1 = time.process_time(), machine_busy_s()
         c1 = client.run(time.process_time)
-        return wall, res, sum(c1[w] - c0[w] for w in c1 if w in c0)
+        workers = sum(c1[w] - c0[w] for w in c1 if w in c0)
+        others = None if b0 is None else max(0.0, (b1 - b0) - workers - (m1 - m0))
+        return wall, res, workers, others
     finally:
         client.close()
         cluster.close()
@@ -52,21 +58,24 @@ def test_batch_24_patients_1_vs_2_workers(tmp_path):
     load0 = os.getloadavg()[0]  # before the runs: the other jobs' load only
     free = cpus() - load0
     t1 = t2 = cpu1 = cpu2 = 0.0
-    r1, r2 = [], []
+    r1, r2, others2 = [], [], []
     for k, jobs in enumerate((1, 2, 2, 1)):
-        t, r, c = _timed_batch(rows, tmp_path / f"run{k}", jobs)
+        t, r, c, o = _timed_batch(rows, tmp_path / f"run{k}", jobs)
         if jobs == 1:
             t1, cpu1, r1 = t1 + t, cpu1 + c, r1 + r
         else:
             t2, cpu2, r2 = t2 + t, cpu2 + c, r2 + r
+            others2.append(o)
     t1, t2, cpu1, cpu2 = t1 / 2, t2 / 2, cpu1 / 2, cpu2 / 2  # per round
+    others = None if None in others2 else sum(others2) / 2 / t2  # cores other jobs took during the 2-worker runs
     assert all(r["status"] == "built" for r in r1 + r2), [r["error"] for r in r1 + r2 if r["error"]]
     report("batch24", one_worker_s=t1, two_workers_s=t2, speedup=t1 / t2, per_patient_1_worker_s=t1 / N_PATIENTS,
            per_patient_1_worker_cpu_s=cpu1 / N_PATIENTS, cpus=cpus(), load_before=load0,
-           free_cores=free, cores_got_1_worker=cpu1 / t1, cores_got_2_workers=cpu2 / t2)
-    if cpus() < 2 or cpu2 / t2 < 1.8:  # the two workers did not get two cores: others kept the machine busy
-        pytest.skip(f"speed-up {t1 / t2:.2f}x not judged: the two workers got {cpu2 / t2:.2f} cores ({cpus()} CPUs, "
-                    f"load {load0:.1f} before the runs)")
+           free_cores=free, cores_got_1_worker=cpu1 / t1, cores_got_2_workers=cpu2 / t2,
+           others_cores_2_workers=-1.0 if others is None else others)
+    if cpus() < 2 or (others if others is not None else load0) > 0.2:  # other jobs kept a core from the two workers
+        pytest.skip(f"speed-up {t1 / t2:.2f}x not judged: other jobs took "
+                    f"{'?' if others is None else f'{others:.2f}'} cores during the 2-worker runs ({cpus()} CPUs)")
     assert t1 / t2 >= 1.8
 
 
