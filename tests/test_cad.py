@@ -686,7 +686,7 @@ def test_sectors_cut_in_2d_are_the_3d_sectors(rec, builder):
     sector's wedge prism, the way it was cut before."""
     s = getattr(P, builder)(rec)
     assert s.profile is not None
-    stack = m3.Manifold.batch_boolean([g.prism(cs, h, z0) for cs, z0, h in (s.profile,) + s.raised], m3.OpType.Add)
+    stack = m3.Manifold.batch_boolean([g.prism(cs, h, z0) for cs, z0, h in s.layers], m3.OpType.Add)
     assert abs(stack.volume() - s.solid.volume()) < 1e-7 * s.solid.volume()  # the layers are the solid
     assert (stack - s.solid).volume() < 1e-7 * s.solid.volume() and (s.solid - stack).volume() < 1e-7 * s.solid.volume()
     r_in, r_out = s.ring

@@ -144,8 +144,8 @@ def _pieces(s, k, start, joints):
     (:func:`~designtool.cad.geometry.split_profile`; the grooves clipped to each sector, 1 deg wider
     so that a groove the cut crosses is cut through), else the 3D sectors of the solid and of the
     engraved solid."""
-    if s.profile is not None:
-        plain = g.split_profile(s.profile, s.split_centre, k, start, joints, s.raised)
+    if s.layers:
+        plain = g.split_profile(s.layers, s.split_centre, k, start, joints)
         if s.marks is None:
             return [(p, p) for p in plain]
         clips = g.sector_wedges(s.split_centre, k, start, widen_deg=1.0)
@@ -156,18 +156,17 @@ def _pieces(s, k, start, joints):
     return list(zip(g.split_sectors(s.solid - s.marks.solid(), s.split_centre, k, start, joints), plain))
 
 
-def _profile_misses_bed(s, xy, printer):
-    """True when a stack of prisms (``s.profile`` and ``s.raised``, plan points ``xy``) surely needs
-    a split: the test :func:`~designtool.cad.mesh.print_pose` makes on the whole mesh
+def _layers_miss_bed(layers, xy, printer):
+    """True when a stack of prisms (``PartSpec.layers``, plan points ``xy``) surely needs a split:
+    the test :func:`~designtool.cad.mesh.print_pose` makes on the whole mesh
     (:func:`~designtool.cad.mesh.plan_fits`), made on the layers."""
-    layers = (s.profile,) + tuple(s.raised)
     height = max(z0 + h for _, z0, h in layers) - min(z0 for _, z0, _ in layers)
     return not plan_fits(xy, height, printer)
 
 
-def _profile_xy(s):
+def _layers_xy(layers):
     """The vertices (n, 2) of every layer of a stack of prisms: the plan points of its solid."""
-    return np.vstack([np.asarray(p, float) for cs, _, _ in (s.profile,) + tuple(s.raised) for p in cs.to_polygons()])
+    return np.vstack([np.asarray(p, float) for cs, _, _ in layers for p in cs.to_polygons()])
 
 
 def _split(s, printer, xy=None):
@@ -224,8 +223,8 @@ def build_part_set(rec: DesignRecord, printer=None, quiet=True):
     out, problems = [], []
     for s in _progress(specs, quiet, "parts"):
         inst = _instances(s)
-        xy = None if s.profile is None or s.split_centre is None or s.bodies != 1 else _profile_xy(s)
-        if xy is not None and _profile_misses_bed(s, xy, printer):
+        xy = _layers_xy(s.layers) if s.layers and s.split_centre is not None and s.bodies == 1 else None
+        if xy is not None and _layers_miss_bed(s.layers, xy, printer):
             # a prism that misses the bed is split in 2D without meshing it whole; its pieces are checked in full
             _add_split(s, _split(s, printer, xy), inst, rec, printer, out, problems)
             continue

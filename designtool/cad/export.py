@@ -249,16 +249,14 @@ def render_png(meshes, title, elev=35.0, azim=-60.0, size=RENDER_SIZE_PX, margin
     view = code[idx]
     title = code[len(lut) + grey]
     used = np.flatnonzero(np.bincount(view.ravel(), minlength=len(colours)) + np.bincount(title.ravel(), minlength=len(colours)))
-    if len(used) <= PALETTE_MAX:  # only the colours the image shows
+    if len(used) <= PALETTE_MAX:  # one byte a pixel (PNG palette of the colours shown): the same pixels, a third of the bytes
         remap = np.zeros(len(colours), np.int64)
         remap[used] = np.arange(len(used))
-        colours, view, title = colours[used], remap[view], remap[title]
-    buf = io.BytesIO()
-    if len(colours) <= PALETTE_MAX:  # one byte a pixel (PNG palette): the same pixels, a third of the bytes to deflate
-        img = Image.fromarray(np.vstack([title, view]).astype(np.uint8), "P")
-        img.putpalette(colours.tobytes())
+        img = Image.fromarray(np.vstack([remap[title], remap[view]]).astype(np.uint8), "P")
+        img.putpalette(colours[used].tobytes())
     else:
         img = Image.fromarray(colours[np.vstack([title, view])], "RGB")
+    buf = io.BytesIO()
     img.save(buf, format="PNG", compress_level=1)
     return buf.getvalue()
 

@@ -262,22 +262,25 @@ def sector_wedges(centre, k, start_deg, widen_deg=0.0):
             for i in range(k)]
 
 
-def split_profile(profile, centre, k, start_deg, joint_cuts=(), raised=()):
-    """:func:`split_sectors` of a stack of prisms done in 2D: ``profile = (CrossSection, z0, h)``
-    and the ``raised`` prisms on it (same form). The joint holes are cut from every layer and each
-    sector is the extrusion of layer ^ wedge (Clipper2), united with the raised layers' extrusions
-    that reach into it (the only 3D boolean). The same solids as splitting the stack in 3D."""
-    holes = cuts_2d(joint_cuts) if joint_cuts else None
-    layers = [(prof if holes is None else prof - holes, z0, h) for prof, z0, h in (profile,) + tuple(raised)]
-    out = []
-    for w in sector_wedges(centre, k, start_deg):
-        (cs, z0, h), *up = [(prof ^ w, z0, h) for prof, z0, h in layers]
-        solid = prism(cs, h, z0)
-        for cs, z0, h in up:
-            if not cs.is_empty():
-                solid = solid + prism(cs, h, z0)
-        out.append(solid)
-    return out
+def stack_solid(layers):
+    """The union of a stack of prisms ``layers = ((CrossSection, z0, h), ...)``: the first (the base)
+    extruded, each further non-empty layer's extrusion united with it."""
+    (cs, z0, h), *up = layers
+    solid = prism(cs, h, z0)
+    for cs, z0, h in up:
+        if not cs.is_empty():
+            solid = solid + prism(cs, h, z0)
+    return solid
+
+
+def split_profile(layers, centre, k, start_deg, joint_cuts=()):
+    """:func:`split_sectors` of a stack of prisms (:func:`stack_solid`) done in 2D: the joint holes
+    are cut from every layer and each sector is the stack of layer ^ wedge (Clipper2; the union with
+    the raised layers is the only 3D boolean). The same solids as splitting the stack in 3D."""
+    if joint_cuts:
+        holes = cuts_2d(joint_cuts)
+        layers = [(cs - holes, z0, h) for cs, z0, h in layers]
+    return [stack_solid([(cs ^ w, z0, h) for cs, z0, h in layers]) for w in sector_wedges(centre, k, start_deg)]
 
 
 def splice_bar(joint, centre_r):

@@ -56,6 +56,12 @@ class PartSpec:
     raised: tuple = ()  # ((CrossSection, z0, h), ...): prisms standing on ``profile``, ``solid`` their union with it
     instance_configs: tuple = ()  # configuration of each placement (default: ``config`` for all)
 
+    @property
+    def layers(self):
+        """The prisms ``(CrossSection, z0, h)`` whose union is ``solid`` (``profile`` first, then
+        ``raised``); () for a part without a profile."""
+        return () if self.profile is None else (self.profile,) + tuple(self.raised)
+
     def instances(self, config):
         """Placements used by ``config``."""
         cfg = self.instance_configs or (self.config,) * len(self.placements)
@@ -702,7 +708,7 @@ def shank_base(rec):
     holes = g.cuts_2d(cuts)
     plate = (g.annulus_2d((0, 0), r_in, r_out) - holes, 0.0, float(t))
     bosses = (g.cuts_2d(boss_cuts) - holes, t - 0.5, hw.BOWDEN_BOSS_H + 0.5)
-    solid = g.prism(plate[0], plate[2], plate[1]) + g.prism(bosses[0], bosses[2], bosses[1])
+    solid = g.stack_solid((plate, bosses))
     return PartSpec("shank_base", "shank ring: 4 Bowden-guided anchors at the design angles, strap slots, centering guides, M8 bolts",
                     solid, tuple(viol), (translation(piv[0], piv[1], 0.0),), config="fixed", split_centre=(0.0, 0.0),
                     cuts=tuple(cuts + boss_cuts), ring=(r_in, r_out), joint=RING_JOINT(r, hwid), splice_z=-t,
