@@ -7,6 +7,7 @@ import functools
 import pathlib
 
 from ..core import inputs
+from . import drives
 from ..patient import anthropometry
 
 _TO_MM = {"mm": 1.0, "in": 25.4}
@@ -60,9 +61,25 @@ def load_cables(path=None):
     return {r["name"]: _cable_from_row(r, pathlib.Path(p)) for r in rows}
 
 
-def choose_cable(required_n, cables, name=None):
-    """The named cable, or the thinnest (then weakest) one with ``breaking >= required_n`` (None if none)."""
+def choose_cable(required_n, cables, name=None, winding_diameter_mm=None):
+    """The named cable, or the thinnest (then weakest) one with ``breaking >= required_n`` (None if none). Given a
+    drum (``winding_diameter_mm``, the seated cable's centre), only cables that also pass the cable maker's bend
+    rule on it (:func:`designtool.mechanism.drives.bends_on`, ``cable_bend.csv``) are taken."""
     if name is not None:
         return cables[name]
-    ok = [c for c in cables.values() if c.breaking_strength_n >= required_n]
+    ok = [c for c in cables.values() if c.breaking_strength_n >= required_n
+          and (winding_diameter_mm is None or drives.bends_on(c, winding_diameter_mm))]
     return min(ok, key=lambda c: (c.diameter_mm, c.breaking_strength_n)) if ok else None
+
+
+def bend_rule_drum(required_n, cables):
+    """(cable, drum mm): of the cables strong enough (``breaking >= required_n``) with a typed bend rule, the one
+    whose smallest passing drum (:func:`designtool.mechanism.drives.bend_drum_mm`) is smallest (then the thinner);
+    (None, None) when none. The drum that sets the motor's torque ``T r`` for a cable that bends within the
+    maker's figure (docs/actuation.md section 4)."""
+    ok = [(drives.bend_drum_mm(c), c.diameter_mm, c.name) for c in cables.values()
+          if c.breaking_strength_n >= required_n and drives.bend_drum_mm(c) is not None]
+    if not ok:
+        return None, None
+    drum, _, name = min(ok)
+    return cables[name], drum

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import math
 import pathlib
 
 from ..patient import anthropometry
@@ -203,13 +204,71 @@ def tread_ratio(winding_diameter_mm, cable_d_mm):
     return (winding_diameter_mm - cable_d_mm) / cable_d_mm
 
 
+def min_winding_diameter_mm(cable, which="critical"):
+    """The smallest winding diameter (seated cable centre) the cable maker allows: ``(D/d_min + 1) d``, the
+    critical (or ``"desirable"``) minimum of ``cable_bend.csv``; None when no figure is typed for the construction."""
+    b = load_cable_bend().get(cable.construction)
+    if b is None:
+        return None
+    ratio = b.critical_min_ratio if which == "critical" else b.desirable_min_ratio
+    return (ratio + 1.0) * cable.diameter_mm
+
+
+BEND_DRUM_STEP_MM = 0.1  # the bend-rule drum is rounded up to this step (a drum diameter a user can type)
+
+
+def bend_drum_mm(cable, step_mm=BEND_DRUM_STEP_MM):
+    """The smallest drum (winding diameter, a multiple of ``step_mm``) whose tread passes the maker's critical
+    ``D/d`` for ``cable`` (:func:`min_winding_diameter_mm` rounded up); None without a typed figure."""
+    need = min_winding_diameter_mm(cable)
+    if need is None:
+        return None
+    k = math.ceil(need / step_mm - 1e-9)
+    return round(k * step_mm, 6)
+
+
+def bends_on(cable, winding_diameter_mm):
+    """True when the cable's construction has a typed figure and the drum's tread passes its critical minimum."""
+    b = load_cable_bend().get(cable.construction)
+    return b is not None and tread_ratio(winding_diameter_mm, cable.diameter_mm) >= b.critical_min_ratio
+
+
+# -- a radiused exit (fairlead) where the cable turns over an edge ------------------------------------------
+EXIT_TURN_DEG = 30.0  # the platform-end hole: the cable turns over its edge by up to about 30 deg over the ROM
+
+
+@dataclasses.dataclass(frozen=True)
+class Fairlead:
+    """A hole's radiused mouth sized by the cable maker's bend rule: the cable bears on a torus of tread radius
+    ``tread_r_mm`` (``D/2`` of the rule, ``D = ratio x d``) tangent to the hole's wall, swept through the largest
+    turn ``turn_deg``; it flares the hole's radius by ``flare_mm = R (1 - cos a)`` over ``length_mm = R sin a``."""
+
+    cable: str
+    ratio: float
+    tread_r_mm: float
+    turn_deg: float
+    length_mm: float
+    flare_mm: float
+
+
+def fairlead(cable, turn_deg=EXIT_TURN_DEG):
+    """The radiused exit of the bend rule for ``cable`` turning by ``turn_deg`` (None without a typed figure)."""
+    b = load_cable_bend().get(cable.construction)
+    if b is None:
+        return None
+    R = b.critical_min_ratio * cable.diameter_mm / 2.0
+    a = math.radians(turn_deg)
+    return Fairlead(cable.name, b.critical_min_ratio, R, float(turn_deg), R * math.sin(a), R * (1.0 - math.cos(a)))
+
+
 def cable_bend_check(cable, winding_diameter_mm):
     """``cable_bend_radius``: the drum's tread over the cable, ``D / d`` (:func:`tread_ratio`), against the cable
-    maker's critical minimum for its construction (``cable_bend.csv``; the desirable minimum in the detail). The
-    exits add no tighter bend the geometry gives a radius for: the cable runs straight from the drum into the
-    Bowden stop (fleet angle <= 2 deg), and the platform-end post hole has a plain edge (no fairlead: open,
-    docs/actuation.md). Not advisory by accident: reported in the manifest's ``actuation.cable_bend``, not a
-    design check (docs/actuation.md section 4 says why)."""
+    maker's critical minimum for its construction (``cable_bend.csv``; the desirable minimum in the detail), with
+    the smallest drum that passes (:func:`bend_drum_mm`). The drum's exit is straight into the Bowden stop (fleet
+    angle <= 2 deg); the platform-end hole's edge needs the radiused mouth of :func:`fairlead` (the detail names
+    it; the post is not generated with it yet: docs/actuation.md section 4). Reported in the manifest's
+    ``actuation.cable_bend``; not a design check while every design on the default drum would fail it (same
+    section)."""
     from ..core.checks import Check
 
     b = load_cable_bend().get(cable.construction)
@@ -217,15 +276,18 @@ def cable_bend_check(cable, winding_diameter_mm):
     ratio = tread_ratio(winding_diameter_mm, d)
     where = (f"{cable.name} ({cable.construction}, {d:.2f} mm) on the {winding_diameter_mm:g} mm winding diameter: "
              f"tread {winding_diameter_mm - d:.1f} mm, D/d {ratio:.1f}")
-    exits = ("; exits: straight into the Bowden stop (fleet angle <= 2 deg), the platform-end post hole has a plain "
-             "edge (no fairlead, no radius in the geometry)")
     if b is None:
         return Check("cable_bend_radius", False, ratio, float("nan"),
-                     f"{where}: no cable maker's minimum pulley diameter for {cable.construction} in cable_bend.csv" + exits)
+                     f"{where}: no cable maker's minimum pulley diameter for {cable.construction} in cable_bend.csv; "
+                     "exits: straight into the Bowden stop, the platform-end hole's edge has no radius")
+    f = fairlead(cable)
+    exits = (f"; exits: straight into the Bowden stop (fleet angle <= 2 deg); the platform-end hole's edge needs a "
+             f"radiused mouth of tread radius {f.tread_r_mm:.1f} mm over its {f.turn_deg:g} deg turn (flare "
+             f"{f.flare_mm:.1f} mm over {f.length_mm:.1f} mm), not yet in the post (a plain edge)")
     ok = ratio >= b.critical_min_ratio
-    need = b.critical_min_ratio * d + d
     return Check("cable_bend_radius", bool(ok), ratio, b.critical_min_ratio,
                  f"{where} against the maker's critical minimum {b.critical_min_ratio:g}:1 (desirable "
                  f"{b.desirable_min_ratio:g}:1; Loos & Co.)" + ("" if ok else
                  f": FAILS, the drum is too small for this cable (critical minimum needs a winding diameter of "
-                 f"{need:.1f} mm, desirable {b.desirable_min_ratio * d + d:.1f} mm)") + exits)
+                 f"{min_winding_diameter_mm(cable):.1f} mm, the drum {bend_drum_mm(cable):g} mm; desirable "
+                 f"{min_winding_diameter_mm(cable, 'desirable'):.1f} mm)") + exits)

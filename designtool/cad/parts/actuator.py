@@ -170,8 +170,12 @@ def groove_profile(geo):
     support) and the open side beyond the core."""
     gr = geo.groove_r
     pts = [(gr * math.cos(math.radians(a)), gr * math.sin(math.radians(a))) for a in np.linspace(135.0, 270.0, 10)]
-    out = gr + 1.0
-    return pts + [(out, -gr), (out, gr * math.sqrt(2.0)), (0.0, gr * math.sqrt(2.0))]
+    # the roof runs at 45 deg out past the core (a cable thicker than 1.2 mm puts the core beyond the seat's centre:
+    # a flat ceiling there would be an overhang inside the material; groove_width_mm assumes this roof)
+    core_u = geo.core_r - geo.centre_r
+    uc = core_u + 0.05 if core_u > 0 else 0.0
+    out = max(gr + 1.0, uc + 0.5)
+    return pts + [(out, -gr), (out, gr * math.sqrt(2.0) + uc), (uc, gr * math.sqrt(2.0) + uc)]
 
 
 def groove_solid(geo):
