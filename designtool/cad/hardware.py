@@ -17,6 +17,8 @@ from __future__ import annotations
 import dataclasses
 import functools
 
+from ..mechanism import synthesis
+
 
 @dataclasses.dataclass(frozen=True)
 class Fastener:
@@ -96,8 +98,10 @@ RULER_TICK_MM = 5.0
 RULER_LABEL_EVERY = 2  # a number every 2 ticks (10 mm)
 ENGRAVE_DEPTH = 0.6
 ENGRAVE_STROKE = 0.8
-LAP_LEN = 50.0  # heel plate front step (half thickness) that the fore plate tongue rides on
-FOOT_TRAVEL_MM = 24.0  # foot-length adjustment of the fore plate (+/- 12 mm about the patient)
+FOOT_TRAVEL_MM = synthesis.FOOT_TRAVEL_MM  # foot-length adjustment of the fore plate (+/- 20 mm about the patient)
+LAP_LEN = FOOT_TRAVEL_MM + 26.0  # heel plate front step (half thickness) the fore plate tongue rides on: the tongue's head
+#   recess (travel + the 12 mm between the two M4 lap bolts + 2 x 4.0 mm head radius) with 3 mm of wall behind it and 5 mm before
+#   the step (the 24 mm travel's lap of 50 mm had the same walls)
 HEEL_TO_AXIS = 0.275  # heel back to the shank axis, share of the foot length (the slider bolts sit there)
 
 MODULE_WALL = 3.0

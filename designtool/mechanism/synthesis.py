@@ -33,6 +33,9 @@ from .statics import cable_wrenches
 ROBOT_RADIUS_FACTOR = 0.8  # robot radii = 0.8 x sensor radii (Turmell-Bot section 2.3)
 GRID_N = 21  # the ROM grid (n x n) of the design checks, strokes and workspace maps
 RING_HOLE_STEP_DEG = 5.0  # angle between the anchor holes of the reconfigurable rings (printed parts, sizes)
+FOOT_TRAVEL_MM = 40.0  # foot-length adjustment of the sole plates (the fore plate slides +/- 20 mm about the design's foot):
+#   the printed parts (cad.parts.foot.sole_geometry) and a printed size's foot-length range (population.sizing); a design
+#   figure (docs/parts.md "Sole plates"), one home so that the share a size reports is the range its plates have
 # the smallest centre distance of two neighbouring ring holes: M4 clearance 4.5 mm (ISO 273 medium) + the
 # 2.0 mm minimum printed wall (cad/hardware.py M4, MIN_WALL_MM; tests/test_population.py keeps them equal)
 RING_HOLE_PITCH_MIN_MM = 6.5

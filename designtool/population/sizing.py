@@ -32,7 +32,7 @@ from ..patient.population import Patients
 
 LOAD_CHECKS = ("therapy_envelope", "cable_strength")
 
-DEFAULT_SLIDER_TRAVEL_MM = 40.0  # assumption: platform slider travel of a printed size (docs/population.md)
+DEFAULT_SLIDER_TRAVEL_MM = synthesis.FOOT_TRAVEL_MM  # the sole plates' foot-length travel of a printed size (the parts' own figure)
 POPULATION_GRID_N = vectorized.POPULATION_GRID_N
 CHECK_NAMES = ("foot_length_in_slider", "force_closure", "equal_neutral_lengths", "no_singularity", "clearance",
                "coronal_arc_covers_rom", "stroke_within_limits")

@@ -281,6 +281,20 @@ def _sole_outline(sg, heel):
     return m3.CrossSection.square([sg.Lf, W]).translate([0, -W / 2])
 
 
+CHIP_MM3 = 500.0  # a body this small that the post notches cut off a plate's corner is a chip, not the plate
+
+
+def _without_chips(solid):
+    """The plate less the chips its post notches cut off (a side notch and an end notch meeting at a
+    corner leave the corner between them loose: bodies under ``CHIP_MM3``, about 0.1 % of a sole plate);
+    a larger second body stays, and the part's ``one_body`` check fails on it."""
+    bodies = solid.decompose()
+    if len(bodies) < 2:
+        return solid
+    keep = [b for b in bodies if b.volume() >= CHIP_MM3]
+    return m3.Manifold.compose(keep) if keep else solid
+
+
 def _notch_solid(notches, h):
     """The notch cuts, and the convex hull of every pair of notches closer than a wall (the material
     between them would be a sliver no printer makes, so it goes too), as one prism through the plate
@@ -356,7 +370,7 @@ def sole_plate_heel(rec):
     if opening is not None:
         solid = solid - opening
     solid = solid - fsr.solid(t - hw.FSR_POCKET_DEPTH, 1.0 + hw.FSR_POCKET_DEPTH) - tail.solid(t - hw.FSR_TAIL_DEPTH, 1.0 + hw.FSR_TAIL_DEPTH)
-    solid = solid - _notch_solid(notches, t + hw.HEEL_WALL_H)
+    solid = _without_chips(solid - _notch_solid(notches, t + hw.HEEL_WALL_H))
     # foot-length ruler on the step face: a tick where the fore plate's rear edge sits for each length
     marks = []
     lo, hi = sg.foot_range_mm
@@ -411,7 +425,7 @@ def sole_plate_fore(rec):
     solid = solid - head.solid(t - hw.M4.button_h - hw.FIT_MM, 2.0 + hw.M4.button_h)
     for p, tail in fsr:
         solid = solid - p.solid(t - hw.FSR_POCKET_DEPTH, 1.0 + hw.FSR_POCKET_DEPTH) - tail.solid(t - hw.FSR_TAIL_DEPTH, 1.0 + hw.FSR_TAIL_DEPTH)
-    solid = solid - _notch_solid(notches, t)
+    solid = _without_chips(solid - _notch_solid(notches, t))
     clamp = t - hw.M4.button_h - hw.FIT_MM
     joints = tuple(J.joint("fore plate to the heel plate", f"tongue bolt {i + 1}", "M4", "button", (ox + x, oy, s.sole_bot + clamp), DOWN,
                            ("sole_plate_fore", "sole_plate_heel"), clamp, washer_head=False, step=7,
