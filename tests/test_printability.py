@@ -139,9 +139,11 @@ def test_the_fore_plate_prints_without_an_unsupported_overhang(build):
     assert t.area_faces[on_bed].sum() == pytest.approx(fore.part_mesh.area_faces[up].sum(), rel=1e-4)
     roofs = down & ~on_bed
     assert t.triangles_center[roofs, 2].max() <= hw.M4.button_h + hw.FIT_MM + 1e-3
-    # before: the builder's pose held the tongue 5 mm over the bed (the issue's 3,183-5,950 mm2)
+    # before: the builder's pose held the tongue 5 mm over the bed (the issue's 3,183-5,950 mm2, on the 50 mm
+    # step of the 24 mm travel; the tongue's underside grows with the step: docs/parts.md "Sole plates' foot-length travel")
     before = mesh.overhang(mesh.lay_flat(fore.part_mesh), pr)
-    assert not before.passed and 3000.0 < before.unsupported_area_mm2 < 6100.0
+    k = hw.LAP_LEN / 50.0
+    assert not before.passed and 3000.0 < before.unsupported_area_mm2 < 6100.0 * k
 
 
 def test_the_build_records_the_overhang_check(default_parts):
