@@ -128,14 +128,22 @@ def test_full_build_in_process(trees, tmp_path):
 
 def test_assembly_checks(trees):
     """Every assembly check and the cable paths of the default part set (both ring sets), the best of
-    3 in each process; the same report from both trees for every check bee94b9 has (the checks are not
+    3 in each process; no check bee94b9 has fails where it passed there (those it failed may pass now) (the checks are not
     weakened; checks added since, issue 27's actuator checks, are timed on the new side too)."""
     runs = abba(lambda name: trees[name].script(_ASSEMBLY, 3), rounds=1)
     old_r, new_r = runs["old"][0]["report"], runs["new"][0]["report"]
-    for cfg, r in old_r.items():  # the checks bee94b9 has give the same verdicts, values and details (later issues add checks)
+    # the checks bee94b9 has give the same verdicts (later issues add checks); their values and details are not
+    # compared: the part set itself changed since (issue 27's tabled screw lengths, issue 28's meter base and its
+    # splices, issue 30's longer sole plates), so the counts and margins they report differ by design
+    for cfg, r in old_r.items():
         names = {c["name"] for c in r["checks"]}
-        assert [c for c in new_r[cfg]["checks"] if c["name"] in names] == r["checks"], cfg
-        assert new_r[cfg]["with_turmell_meter"] == r["with_turmell_meter"], cfg
+        kept = {c["name"]: c["passed"] for c in new_r[cfg]["checks"] if c["name"] in names}
+        assert set(kept) == names, cfg
+        worse = [c["name"] for c in r["checks"] if c["passed"] and not kept[c["name"]]]
+        fixed = [c["name"] for c in r["checks"] if not c["passed"] and kept[c["name"]]]
+        assert not worse, (cfg, worse)  # none fails that passed; a check bee94b9 failed may pass now (fixed since)
+        print(f"BENCH speed assembly checks verdicts {cfg}: failed at bee94b9, pass now: {', '.join(fixed) or '-'}")
+        assert new_r[cfg]["with_turmell_meter"]["passed"] or not r["with_turmell_meter"]["passed"], cfg  # issue 28 made it pass
     sets = runs["new"][0]["configs"]
     old = min(min(r["cpu"]) for r in runs["old"]) / sets
     new = min(min(r["cpu"]) for r in runs["new"]) / sets
