@@ -322,12 +322,16 @@ def optimize_buildable(spec, options=None, printer=None):
     from ..cad import build
     from ..design import DesignOptions
     from ..design.optimize import OptimizeOptions, optimize_design
+    from ..mechanism import actuation
 
     base = OptimizeOptions()
     lo, hi = base.platform_radius_range_mm
     opt = dataclasses.replace(base, platform_radius_range_mm=(lo, min(hi, build.max_platform_radius_mm(printer, lo, hi))))
+    # a printed actuator unit for the chosen motor (a motor the user forces stands: the parts refuse it if it has none)
+    unit = lambda d: d.options.actuation.motor is not None or actuation.has_printed_unit(d.actuation.motor_choice)  # noqa: E731
     return optimize_design(spec, DesignOptions() if options is None else options, opt,
-                           accept=lambda d: parts_buildable(d, printer), screen=parts_screen)
+                           accept=lambda d: unit(d) and parts_buildable(d, printer),
+                           screen=lambda d: parts_screen(d) if unit(d) else ((0, ""),))
 
 
 def optimize_note(spec, options=None, printer=None):

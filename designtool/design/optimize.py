@@ -138,7 +138,7 @@ def optimize_design(spec: PatientSpec = PatientSpec(), options: DesignOptions = 
         raise ValueError("anchor_angles_deg: the optimiser chooses the holes; do not give them with --optimize")
     heuristic = build_design(spec, options)
     pf = patient_frame(spec, options)
-    s = Search(pf, options, opt)
+    s = Search(pf, options, opt, motor="printed")  # the printed motor carries it (docs/optimize.md)
     results = s.run_search()
     ok = (lambda d: True) if accept is None else accept
     best, rejected, tried = None, 0, set()

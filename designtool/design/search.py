@@ -14,6 +14,7 @@ from ..mechanism import collision, envelope as _envelope, loads as _loads, synth
 from ..patient.ankle import MIRROR, PatientSpec, build_ankle_model
 
 _BLOCK = 20_000  # designs x poses per evaluation block
+_MOTOR_CHUNK = 4  # moves whose motor rule is evaluated together (Search.best_move)
 MAX_ACCEPT_TRIES = 40  # candidates built and offered to ``accept`` before giving up (optimize.optimize_design)
 
 
@@ -71,19 +72,25 @@ class Evaluation:
     clearance_mm: np.ndarray
     arc_deg: np.ndarray
     ok: np.ndarray
+    motor_ok: np.ndarray | None = None  # the motor rule (``evaluate(motor=...)``), None: not applied
+    motor_torque_nm: np.ndarray | None = None  # the peak drum torque demand (N*m)
 
     @property
     def score(self):
-        """The objective: the required peak where every geometric check passes, else inf."""
+        """The objective: the required peak where every geometric check (and the motor rule, when applied)
+        passes, else inf."""
         return np.where(self.ok, self.peak_n, np.inf)
 
 
-def evaluate(pf: PatientFrame, rp, rb, angles_rad, options: DesignOptions, grid_n, twist_rad=None) -> Evaluation:
+def evaluate(pf: PatientFrame, rp, rb, angles_rad, options: DesignOptions, grid_n, twist_rad=None,
+             motor=None) -> Evaluation:
     """The checks of ``build_design`` for D candidate designs of one patient at once (robot radii rp, rb
     (D,), hole angles about the pivot (D, 4), right-twin frame) on a ``grid_n`` x ``grid_n`` ROM grid, with
     the vectorized population kernel (``vectorized.kinematic_checks``: the same formulas as the population
     verdicts, which the tests re-check against ``build_design``). ``twist_rad`` (D, 4): each platform hole's
-    offset from its base hole (twisted cables; None: radial)."""
+    offset from its base hole (twisted cables; None: radial). ``motor`` (``vectorized.MotorSpec``): the motor
+    rule too (``vectorized.motor_capacity``, pose by pose by ``actuation.motor_fits``: some motor of the spec
+    carries the design), a constraint of ``ok`` (docs/optimize.md)."""
     o = options
     rp, rb = np.broadcast_arrays(np.asarray(rp, float).reshape(-1), np.asarray(rb, float).reshape(-1))
     ang = np.asarray(angles_rad, float).reshape(-1, 4)
@@ -99,24 +106,28 @@ def evaluate(pf: PatientFrame, rp, rb, angles_rad, options: DesignOptions, grid_
     t2 = np.radians(np.linspace(*o.rom_deg["subtalar"], grid_n))
     tc, st = (1000.0 * v for v in o.load_case.therapy_torque_nm)
     corners = _envelope.corners(tc, st)
-    out = [np.empty(D) for _ in range(8)]
+    out = [np.empty(D) for _ in range(8 if motor is None else 10)]
     block = max(1, _BLOCK // (grid_n * grid_n))
     for s0 in range(0, D, block):
         k = min(block, D - s0)
         rep = lambda x: np.broadcast_to(x, (k,) + np.shape(x))  # noqa: E731
         load = (np.full(k, pf.mass_kg), rep(pf.com_mm), rep(pf.gravity_dir), corners, o.actuation.t_min_n)
         res = vectorized.kinematic_checks(rep(pf.w1), rep(pf.w2), rep(pf.q1), rep(pf.q2), P0[s0:s0 + k], B[s0:s0 + k],
-                                       np.full(k, pf.zp), np.full(k, pf.body_radius_mm), t1, t2, load)
+                                       np.full(k, pf.zp), np.full(k, pf.body_radius_mm), t1, t2, load, motor)
         for r, v in zip(out, res):
             r[s0:s0 + k] = v
-    fc_all, _, n_bad, stroke, lmin, clear, peak, finite = out
+    fc_all, _, n_bad, stroke, lmin, clear, peak, finite = out[:8]
     f = synthesis.ROBOT_RADIUS_FACTOR
     arc = collision.coronal_arcs_deg(np.full(D, pf.height_mm), np.full(D, pf.foot_width_mm), rp / f, rb / f,
                                      pf.ankle_height)
     rom_max = max(abs(v) for v in o.rom_deg["talocrural"])
     ok = (fc_all.astype(bool) & (n_bad == 0) & (clear >= o.clearance_mm) & (stroke <= o.max_stroke_mm) & (lmin > 0)
           & (arc >= rom_max))
-    return Evaluation(peak, finite, fc_all.astype(bool), n_bad, stroke, lmin, clear, arc, ok)
+    m_ok = m_tq = None
+    if motor is not None:
+        m_ok, m_tq = out[8].astype(bool), out[9]
+        ok = ok & m_ok
+    return Evaluation(peak, finite, fc_all.astype(bool), n_bad, stroke, lmin, clear, arc, ok, m_ok, m_tq)
 
 
 # -- the search ----------------------------------------------------------------------------------
@@ -164,8 +175,13 @@ class Candidate:
 class Search:
     """The search of :func:`optimize_design` for one patient frame (module doc, steps 1-3)."""
 
-    def __init__(self, pf: PatientFrame, options: DesignOptions, opt):
+    def __init__(self, pf: PatientFrame, options: DesignOptions, opt, motor=None):
+        """``motor``: None (no motor rule), "catalogue" (some motor of the options' candidates carries each
+        design) or "printed" (some motor with a printed actuator unit does: ``design --optimize``)."""
         self.pf, self.options, self.opt = pf, options, opt
+        if motor not in (None, "catalogue", "printed"):
+            raise ValueError(f"motor: {motor!r} is not None, 'catalogue' or 'printed'")
+        self.motor = None if motor is None else vectorized.motor_spec(options, printed=motor == "printed")
         self.base_step = options.anchor_step_deg or synthesis.RING_HOLE_STEP_DEG
         self.fixed = (options.robot_platform_radius_mm is not None, options.robot_base_radius_mm is not None)
         f = self.fixed
@@ -184,11 +200,38 @@ class Search:
         r[free] = np.round(r[free] / res) * res
         return np.clip(r, self.lo, self.hi)
 
-    def run(self, cands, grid_n):
-        self.count += len(cands)
+    def run(self, cands, grid_n, motor=True, count=True):
+        """:func:`evaluate` of candidates (``motor`` False: without the motor rule, the geometric score only;
+        ``count``: counted in the evaluations, not when the motor rule completes an evaluation)."""
+        self.count += len(cands) if count else 0
         return evaluate(self.pf, np.array([c.rp for c in cands]), np.array([c.rb for c in cands]),
                         np.array([c.angles_rad for c in cands]), self.options, grid_n,
-                        np.array([c.twist_rad for c in cands]))
+                        np.array([c.twist_rad for c in cands]), self.motor if motor else None)
+
+    def best_move(self, moves, table, grid_n, cur_s, passes=None):
+        """The move of smallest score below ``cur_s`` (first among ties, in the moves' order) that ``passes``,
+        or None. The motor rule, the costly part of the score, is applied lazily: every move's geometric
+        score first (the score where the motor carries the design, else inf), then the motor rule in order of
+        it until a move passes; the same move as the argmin of the full scores. ``table``: key -> [geometric
+        score, full score or None (not yet known)], kept across calls."""
+        res = self.opt.radius_resolution_mm
+        keys = [m.key(res) for m in moves]
+        new = list({k: m for k, m in zip(keys, moves) if k not in table}.items())
+        if new:
+            ev = self.run([m for _, m in new], grid_n, motor=False)
+            for (k, _), v in zip(new, ev.score):
+                table[k] = [v, None if self.motor is not None and np.isfinite(v) else v]
+        order = sorted(range(len(moves)), key=lambda i: table[keys[i]][0])  # stable: ties keep the moves' order
+        below = [i for i in order if table[keys[i]][0] < cur_s - 1e-9]
+        for n, i in enumerate(below):
+            if table[keys[i]][1] is None:  # the motor rule for this move and the next few not yet known
+                todo = list(dict.fromkeys(keys[j] for j in below[n:n + _MOTOR_CHUNK] if table[keys[j]][1] is None))
+                ms = {keys[j]: moves[j] for j in below[n:n + _MOTOR_CHUNK]}
+                for k, v in zip(todo, self.run([ms[k] for k in todo], grid_n, count=False).score):
+                    table[k][1] = v
+            if table[keys[i]][1] < cur_s - 1e-9 and (passes is None or passes(moves[i])):
+                return moves[i], table[keys[i]][1]
+        return None, None
 
     def make(self, rp, rb, ang, twist=None):
         """A candidate snapped to the hole grid of its rings (the twist too: one |d| for the four cables)."""
@@ -271,15 +314,9 @@ class Search:
             cur, cur_s = seed, run([seed], opt.refine_grid_n).score[0]
             delta = max(span / (2 * max(opt.screen_radii - 1, 1)), res_mm)
             while True:
-                moves = self.moves(cur, delta)
-                new = [m for m in moves if m.key(res_mm) not in seen]
-                if new:
-                    for m, v in zip(new, run(new, opt.refine_grid_n).score):
-                        seen[m.key(res_mm)] = v
-                sc = np.array([seen[m.key(res_mm)] for m in moves])
-                k = int(np.argmin(sc))
-                if sc[k] < cur_s - 1e-9:
-                    cur, cur_s = moves[k], sc[k]
+                nxt, v = self.best_move(self.moves(cur, delta), seen, opt.refine_grid_n, cur_s)
+                if nxt is not None:
+                    cur, cur_s = nxt, v
                 elif delta > res_mm and not all(fixed):
                     delta = max(delta / 2.0, res_mm)
                 else:
@@ -329,15 +366,9 @@ class Search:
         delta = max(span / 8.0, res)
         scores = {}
         while True:
-            moves = [m for m in self.moves(cur, delta)]
-            new = [m for m in moves if m.key(res) not in scores]
-            if new:
-                for m, v in zip(new, self.run(new, grid_n).score):
-                    scores[m.key(res)] = v
-            order = sorted(moves, key=lambda m: scores[m.key(res)])
-            nxt = next((m for m in order if scores[m.key(res)] < cur_s - 1e-9 and passes(m)), None)
+            nxt, v = self.best_move(self.moves(cur, delta), scores, grid_n, cur_s, passes)
             if nxt is not None:
-                cur, cur_s = nxt, scores[nxt.key(res)]
+                cur, cur_s = nxt, v
             elif delta > res and not all(self.fixed):
                 delta = max(delta / 2.0, res)
             else:

@@ -13,6 +13,7 @@ from ..core.geometry import segment_distance_xyz
 from ..mechanism import actuation as _actuation, envelope as _envelope, statics, synthesis
 from ..patient.population import Patients
 
+_EXACT_POSES = 4096  # poses per batch of motor_capacity's exact tension distributions (memory: ~40 MB)
 POPULATION_GRID_N = 11  # default ROM grid (n x n) of population runs; the design default is synthesis.GRID_N
 
 
@@ -81,10 +82,12 @@ class MotorSpec:
     t_max_n: float
 
 
-def motor_spec(options):
-    """The :class:`MotorSpec` of a design's options."""
+def motor_spec(options, printed=False):
+    """The :class:`MotorSpec` of a design's options; ``printed``: only the motors a printed actuator unit holds
+    (``actuation.printed_motor_candidates``: the optimiser's rule)."""
     o = options.actuation.checked()
-    return MotorSpec(tuple(_actuation.motor_candidates(o.motor)), float(o.motor_peak_derating),
+    pick = _actuation.printed_motor_candidates if printed else _actuation.motor_candidates
+    return MotorSpec(tuple(pick(o.motor)), float(o.motor_peak_derating),
                      o.capstan_factor * o.pulley_mm / 2000.0,
                      np.radians(o.joint_speed_deg_s) / (o.pulley_mm / 2.0) * 60.0 / (2 * np.pi), float(o.t_max_n))
 
@@ -141,19 +144,19 @@ def motor_capacity(spec, A, bg, pose_peak, pose_finite, corners, t_min, geometri
     ok[open_ & ~need] = lo[open_ & ~need]
     exact = np.flatnonzero(need)
     tc, st = corners[0]
-    for i in exact:
-        env = _envelope.hold_envelope(A[i], bg[i], tc, st, t_min, spec.t_max_n)
-        T = np.where(np.isfinite(env.peak_n)[..., None], env.tensions_n, np.nan)
-        if not np.isfinite(T).any():
-            ok[i], tq[i] = False, np.nan
-            continue
-        p_ = float(np.nanmax(T))
-        r_ = float(np.nanmax(np.sqrt(np.nanmean(T ** 2, axis=(0, 1)))))
+    per = max(1, _EXACT_POSES // G)  # patients per batch of the exact distributions (memory bound)
+    for s0 in range(0, exact.size, per):
+        idx = exact[s0:s0 + per]  # every pose of these patients at once (hold_envelope is pose by pose)
+        env = _envelope.hold_envelope(A[idx].reshape(-1, 2, 4), bg[idx].reshape(-1, 2), tc, st, t_min, spec.t_max_n)
+        T = np.where(np.isfinite(env.peak_n)[..., None], env.tensions_n, np.nan).reshape(idx.size, G, -1, 4)
+        some = np.isfinite(T).any(axis=(1, 2, 3))
         with warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)  # a pose held at no corner: NaN
-            pt = np.nanmax(T, axis=(1, 2))
-        v, t = motor_verdicts(spec, np.array([r_]), np.array([p_]), np.array([arm[i]]), pt[None], pose_arm[i][None])
-        ok[i], tq[i] = v[0], t[0]
+            warnings.simplefilter("ignore", RuntimeWarning)  # a pose held at no corner (or no pose at all): NaN
+            p_ = np.nanmax(T, axis=(1, 2, 3))
+            r_ = np.nanmax(np.sqrt(np.nanmean(T ** 2, axis=(1, 2))), axis=1)  # per cable over poses x corners
+            pt = np.nanmax(T, axis=(2, 3))
+        v, t = motor_verdicts(spec, r_, p_, arm[idx], pt, pose_arm[idx])
+        ok[idx], tq[idx] = np.where(some, v, False), np.where(some, t, np.nan)
     return ok, tq
 
 

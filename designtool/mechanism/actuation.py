@@ -221,6 +221,21 @@ def motor_candidates(motor=None):
     return tuple(load_motors(motor).values())
 
 
+def printed_motor_candidates(motor=None):
+    """The motors of :func:`motor_candidates` a printed actuator unit holds (their family's drawing figures
+    typed: ``motor_geometry.csv`` ``printable``, :func:`drives.geometry_of`): the optimiser's motor rule
+    (docs/optimize.md, "the printed motor carries it"). A forced motor (a name or a file) stays what it is:
+    the user's choice; the parts refuse it if it has no unit."""
+    c = motor_candidates(motor)
+    return c if motor is not None else tuple(m for m in c if drives.geometry_of(m).printable)
+
+
+def has_printed_unit(choice):
+    """True when a :class:`MotorChoice` chose a motor the printed actuator unit holds (``motor_geometry.csv``
+    ``printable``): the further constraint of ``design --optimize`` beside the parts (docs/optimize.md)."""
+    return choice is not None and choice.motor is not None and drives.geometry_of(choice.motor).printable
+
+
 def motor_fits(motor, rms_nm, peak_nm, speed_rpm, derating=None, pose_torque_nm=None, pose_speed_rpm=None):
     """The sizing rule (docs/actuation.md section 1), elementwise: (rms_ok, peak_ok, speed_ok, speed at the peak):
     rated (ROBOTIS: continuous, about 1/5 of stall) >= RMS; :meth:`Motor.peak_limit_nm` >= peak; at every pose
