@@ -255,3 +255,54 @@ def test_the_speed_rule_pairs_torque_and_speed_pose_by_pose():
     nan = A.choose_motor([0.5], [2.0], [30.0], (m,), pose_torque_nm=[float("nan"), 0.5], pose_speed_rpm=[12.0, 30.0])
     assert nan.motor is m and A.choose_motor([0.5], [2.0], [30.0], (m,), pose_torque_nm=[float("nan"), 0.5],
                                              pose_speed_rpm=[20.0, 30.0]).motor is None
+
+
+def test_batched_exact_motor_verdicts_equal_the_patient_by_patient_ones(monkeypatch):
+    """Issue 32: ``motor_capacity`` resolves the verdicts its bounds leave open with the exact tension
+    distributions of many patients at once; on a sample where most are open (the XM430-W350 forced on a 21 mm
+    pulley) every verdict and peak torque equals the patient-by-patient computation (one patient per batch, the
+    loop it replaced), and the exact path is taken."""
+    from designtool.design import vectorized
+    from designtool.mechanism import envelope
+    from designtool.patient import population
+    from designtool.population import sizing
+
+    p = population.load_population("us-adults").sample(400, 3)
+    size = sizing.PrintedSize.scaled(1700.0, "M")
+    o = DesignOptions(actuation=A.ActuationOptions(motor="dynamixel-xm430-w350", pulley_mm=21.0))
+    calls = []
+    real = envelope.hold_envelope
+    monkeypatch.setattr(vectorized._envelope, "hold_envelope", lambda Am, *a: calls.append(len(Am)) or real(Am, *a))
+    batched = sizing.accommodation(size, p, o, grid_n=7)
+    n_batched = len(calls)
+    monkeypatch.setattr(vectorized, "_EXACT_POSES", 1)  # one patient per batch
+    single = sizing.accommodation(size, p, o, grid_n=7)
+    j = batched.check_names.index("motor_capacity")
+    assert len(calls) - n_batched >= 20 and n_batched < len(calls) - n_batched  # exact verdicts, fewer batches
+    assert np.array_equal(batched.passed, single.passed)
+    assert np.array_equal(batched.values[:, j], single.values[:, j], equal_nan=True)
+    assert 0 < batched.passed[:, j].sum() < len(p)
+
+
+def test_the_rated_cap_gives_the_verdicts_of_the_motor_rule():
+    """Issue 32: ``motor_capacity`` decides its RMS bounds from one pass over the motors (the largest rated torque
+    among those whose peak and speed rules pass); on random demands over the catalogue (near every motor's
+    figures, NaN poses, unheld peaks) the verdicts equal ``motor_verdicts`` (each motor's ``motor_fits``)."""
+    from designtool.design import vectorized
+
+    spec = vectorized.motor_spec(DesignOptions())
+    rng = np.random.default_rng(5)
+    n, G = 4000, 9
+    kt, kv = spec.torque_per_n, spec.rpm_per_mm
+    rated = np.array([m.rated_torque_nm for m in spec.motors])
+    rms = rng.choice(rated, n) * rng.uniform(0.8, 1.2, n) / kt
+    pose = rng.uniform(0.0, 1.6, (n, G)) * rng.uniform(0.2, 1.0, (n, 1)) / kt
+    pose[rng.random((n, G)) < 0.05] = np.nan  # a pose held at no corner
+    peak = np.nanmax(np.where(np.isfinite(pose), pose, 0.0), 1) * rng.choice([1.0, 1.0, 1.1], n)
+    peak[rng.random(n) < 0.02] = np.nan
+    parm = rng.uniform(0.0, 40.0, (n, G)) * rng.uniform(0.2, 1.0, (n, 1)) / kv
+    arm = parm.max(1)
+    ref, tq = vectorized.motor_verdicts(spec, rms, peak, arm, pose, parm)
+    cap, tq2, fin = vectorized.motor_rated_cap(spec, peak, arm, pose, parm)
+    assert np.array_equal(ref, vectorized._capped(spec, cap, fin, rms)) and np.array_equal(tq, tq2, equal_nan=True)
+    assert 0.2 < ref.mean() < 0.8  # both verdicts well represented

@@ -29,6 +29,13 @@ def _geometric_ok(d):
     return all(c.passed for c in d.checks if c.name in GEOMETRIC)
 
 
+def _printed_carries(d):
+    """The motor rule of the search, by build_design's own path (size_actuators -> choose_motor, pose by pose):
+    some motor with a printed unit (motor_geometry.csv read here) carries the design."""
+    printed = _printed_motors()
+    return any(v.passed for v in d.actuation.motor_choice.verdicts if v.motor.name in printed)
+
+
 @pytest.fixture(scope="module")
 def optimised():
     return {name: optimize.optimize_design(spec, SMALL) for name, spec in (("woman50", WOMAN50), ("left95", LEFT_MAN))}
@@ -100,7 +107,8 @@ def test_unequal_twist_fails_equal_neutral_lengths():
 
 def test_brute_force_over_radii_holes_and_twist_never_beats_the_optimiser(optimised):
     """Radii x line pairs (30 deg) x twist (0 and 30 deg, every sign pattern), each built and checked by
-    build_design: the best geometric-passing design is never more than 0.5 N better than the optimiser's."""
+    build_design: the best design passing the geometric checks and carried by a motor with a printed unit (the
+    search's motor rule, here by build_design's own verdicts) is never more than 0.5 N better than the optimiser's."""
     radii = (80.0, 120.0, 160.0)
     lines = np.arange(0.0, 180.0, 30.0)
     twists = [np.zeros(4)] + [sg * 30.0 * np.array(p) for p in optimize.TWIST_PATTERNS for sg in (-1, 1)]
@@ -112,17 +120,18 @@ def test_brute_force_over_radii_holes_and_twist_never_beats_the_optimiser(optimi
                 row = lambda v: tuple(float((x + 180.0) % 360.0 - 180.0) for x in v)  # noqa: E731
                 d = build_design(WOMAN50, dataclasses.replace(SMALL, robot_platform_radius_mm=rp, robot_base_radius_mm=rb,
                                                               anchor_angles_deg=(row(base + tw), row(base))))
-                if _geometric_ok(d):
+                if _geometric_ok(d) and _printed_carries(d):
                     best = min(best, d.actuation.envelope.required_peak_n)
     o = optimised["woman50"].optimum
+    assert _geometric_ok(o) and _printed_carries(o)
     assert np.isfinite(best)
     assert o.actuation.envelope.required_peak_n <= best + 0.5, (o.actuation.envelope.required_peak_n, best)
 
 
 def test_brute_force_over_radii_and_hole_pairs_never_beats_the_optimiser(optimised):
     """Every radius pair of a coarse grid x every pair of lines through the pivot on a 30 deg grid, each
-    built and checked by build_design: the best design passing the geometric checks is never more than
-    0.5 N better than the optimiser's."""
+    built and checked by build_design: the best design passing the geometric checks and carried by a motor
+    with a printed unit is never more than 0.5 N better than the optimiser's."""
     radii = (80.0, 120.0, 160.0)
     lines = np.arange(0.0, 180.0, 30.0)
     for name, spec in (("woman50", WOMAN50), ("left95", LEFT_MAN)):
@@ -134,10 +143,10 @@ def test_brute_force_over_radii_and_hole_pairs_never_beats_the_optimiser(optimis
                     ang = tuple(-v for v in ang)
                 d = build_design(spec, dataclasses.replace(SMALL, robot_platform_radius_mm=rp,
                                                            robot_base_radius_mm=rb, anchor_angles_deg=(ang, ang)))
-                if _geometric_ok(d):
+                if _geometric_ok(d) and _printed_carries(d):
                     best = min(best, d.actuation.envelope.required_peak_n)
         o = optimised[name].optimum
-        assert _geometric_ok(o)
+        assert _geometric_ok(o) and _printed_carries(o)
         assert np.isfinite(best)
         assert o.actuation.envelope.required_peak_n <= best + 0.5, (name, o.actuation.envelope.required_peak_n, best)
 
@@ -353,3 +362,113 @@ def test_batch_optimize_builds_the_optimum_with_the_heuristic_beside_it(tmp_path
     assert all(c["passed"] for c in doc["checks"])
     again = _cli(*args)
     assert again.returncode == 0 and "up to date" in again.stdout  # same rows, same design and bytes
+
+
+# -- the motor rule inside the search (issues 27, 30): independent recomputation -----------------
+def _csv_rows(name):
+    import csv
+
+    from designtool.patient import anthropometry
+
+    with open(anthropometry.DATA_DIR / name, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def _printed_motors():
+    """Motor names whose family has a printed actuator unit (motor_geometry.csv, read with the standard library)."""
+    return {m for r in _csv_rows("motor_geometry.csv") if r["printable"] == "yes" for m in r["motors"].split(";")}
+
+
+def _maker(name):
+    """(rated N*m, peak limit N*m, speed at a torque in rpm or None beyond the figures) from the CSV rows as typed:
+    motor_curves.csv's points where the motor has some (interpolated, not held beyond the last), else the line
+    from the no-load speed to stall within 0.5 x stall (docs/actuation.md, the stated derating)."""
+    r = next(r for r in _csv_rows("motors.csv") if r["name"] == name)
+    f = {"N*m": 1.0, "kgf*cm": 0.0980665}[r["torque_unit"]]
+    stall, rated, n0 = float(r["stall_torque"]) * f, float(r["rated_torque"]) * f, float(r["no_load_speed_rpm"])
+    pts = sorted((float(c["torque_nm"]), float(c["speed_rpm"])) for c in _csv_rows("motor_curves.csv") if c["motor"] == name)
+    if pts:
+        def speed(tau):
+            if tau > pts[-1][0]:
+                return None
+            return float(np.interp(tau, [p[0] for p in pts], [p[1] for p in pts]))
+        return rated, pts[-1][0], speed
+    return rated, 0.5 * stall, lambda tau: n0 * max(0.0, 1.0 - tau / stall)
+
+
+def independent_motor_demand(d):
+    """Per pose of the design's grid, re-derived here: the min-peak tensions of every box corner (HiGHS LP for
+    t*, then the least-squares distribution among them by SLSQP, the tie-break of the sizing), motor torque =
+    capstan exp(mu wrap) x tension x drum radius; the cable speed from finite differences of the cable lengths,
+    |dL/dtheta_j| x joint speed about TC or ST; (RMS N*m, peak N*m, per pose torque N*m, per pose rpm)."""
+    from scipy.optimize import minimize
+
+    L = d.layout
+    n = d.options.grid_n
+    t1, t2 = synthesis.rom_grid(d.options.rom_deg, n)
+    A = np.swapaxes(L.moment_arms(t1, t2), -1, -2)
+    load = d.actuation.load
+    c = chain.points_fast(L.tc.twist, L.st.twist, np.asarray(load.foot.com_mm)[None], t1, t2)[:, 0]
+    F = load.foot.mass_kg * 9.81 * np.asarray(load.foot.gravity_dir)
+    X = L.spatial_twists(t1, t2)
+    bg = np.einsum("pji,pi->pj", X[..., :3], np.cross(c, F)) + np.einsum("pji,i->pj", X[..., 3:], F)
+    a, s = (1000.0 * v for v in load.therapy_torque_nm)
+    o = d.actuation.options
+    t_min = o.t_min_n
+    T = np.full((len(A), 4, 4), np.nan)
+    for p in range(len(A)):
+        for k, corner in enumerate(((a, s), (a, -s), (-a, s), (-a, -s))):
+            b = bg[p] + np.array(corner)
+            lp = linprog(np.r_[np.zeros(4), 1.0], A_ub=np.c_[np.eye(4), -np.ones(4)], b_ub=np.zeros(4),
+                         A_eq=np.c_[A[p], np.zeros(2)], b_eq=-b, bounds=[(t_min, None)] * 4 + [(None, None)],
+                         method="highs")
+            if lp.status != 0:
+                continue
+            t = lp.fun
+            r = minimize(lambda x: x @ x, lp.x[:4], jac=lambda x: 2 * x, method="SLSQP",
+                         constraints=[{"type": "eq", "fun": lambda x: A[p] @ x + b, "jac": lambda x: A[p]}],
+                         bounds=[(t_min, t + 1e-9)] * 4, options={"ftol": 1e-13, "maxiter": 200})
+            T[p, k] = r.x
+    cap = float(np.exp(o.sheath_friction * np.radians(o.sheath_wrap_deg)))
+    r_m = o.pulley_mm / 2000.0
+    tq = cap * T * r_m
+    h = 1e-6
+    dL1 = (L.cable_lengths(t1 + h, t2) - L.cable_lengths(t1 - h, t2)) / (2 * h)  # (P, 4) mm/rad
+    dL2 = (L.cable_lengths(t1, t2 + h) - L.cable_lengths(t1, t2 - h)) / (2 * h)
+    v = np.maximum(np.abs(dL1), np.abs(dL2)).max(1) * np.radians(o.joint_speed_deg_s)  # (P,) mm/s
+    rpm = v / (o.pulley_mm / 2.0) * 60.0 / (2 * np.pi)
+    with np.errstate(invalid="ignore"):
+        rms = float(np.nanmax(np.sqrt(np.nanmean(tq ** 2, axis=(0, 1)))))
+    return rms, float(np.nanmax(tq)), np.nanmax(tq, axis=(1, 2)), rpm
+
+
+def carried_by(demand, name, tol=1e-6):
+    """The maker's figures of motor ``name`` carry the demand: RMS within rated, the peak within the limit, every
+    pose's speed within the speed at that pose's torque (a relative tolerance for the LP's rounding)."""
+    rms, peak, ptq, rpm = demand
+    rated, limit, speed = _maker(name)
+    if rms > rated * (1 + tol) or peak > limit * (1 + tol):
+        return False
+    return all(speed(t) is not None and speed(t) >= n * (1 - tol) for t, n in zip(ptq, rpm) if np.isfinite(t))
+
+
+def test_the_optimum_s_printed_motor_carries_it_by_an_independent_path(optimised):
+    """The search ranks candidates by "a motor with a printed unit carries it" (docs/optimize.md): each optimum's
+    chosen motor has a printed unit and carries the demand re-derived here (LP tensions x drum radius,
+    finite-difference cable speeds, against the maker's figures typed in the CSV files). The check can fail: the
+    optimum the search found for the 50th-percentile man before the motor was in its objective (r 132.5 mm, holes
+    of that run) needs more speed at its torque than either X430 gives."""
+    printed = _printed_motors()
+    assert printed and "dynamixel-xm540-w150" not in printed
+    for name, r in optimised.items():
+        d = r.optimum
+        m = d.actuation.motor_choice.motor
+        assert d.passed and m is not None and m.name in printed, (name, m)
+        assert carried_by(independent_motor_demand(d), m.name), name
+    old = build_design(PatientSpec(sex="male", percentile=50), dataclasses.replace(
+        SMALL, robot_platform_radius_mm=132.5, robot_base_radius_mm=132.5,
+        anchor_angles_deg=((20.0, -165.0, 85.0, -80.0), (15.0, -160.0, 90.0, -85.0))))
+    demand = independent_motor_demand(old)
+    assert not any(carried_by(demand, p) for p in printed)
+    assert carried_by(demand, "dynamixel-xm540-w150")  # the motor that design got, which has no printed unit
+    assert old.actuation.motor_choice.motor.name not in printed

@@ -107,6 +107,28 @@ def motor_verdicts(spec, rms_n, peak_n, arm_mm, pose_peak_n=None, pose_arm_mm=No
     return ok & fin, tq
 
 
+def motor_rated_cap(spec, peak_n, arm_mm, pose_peak_n, pose_arm_mm):
+    """The RMS side of :func:`motor_verdicts` factored out: per patient the largest rated torque (N*m) among the
+    motors whose peak and pose-by-pose speed rules (``actuation.motor_fits``) pass, -inf where none, and
+    whether the peak torque and speed are finite. Some motor fits iff ``torque_per_n x rms <= cap`` (the same
+    comparisons as ``motor_verdicts``: rated >= RMS for one of those motors), so the verdicts of several RMS
+    bounds cost one pass over the motors."""
+    tq, sp = spec.torque_per_n * peak_n, spec.rpm_per_mm * arm_mm
+    ptq, psp = spec.torque_per_n * np.asarray(pose_peak_n, float), spec.rpm_per_mm * np.asarray(pose_arm_mm, float)
+    cap = np.full(np.shape(tq), -np.inf)
+    for m in spec.motors:
+        _, p_ok, s_ok, _ = _actuation.motor_fits(m, 0.0, tq, sp, spec.derating, ptq, psp)
+        cap = np.where(p_ok & s_ok, np.maximum(cap, m.rated_torque_nm), cap)
+    return cap, tq, np.isfinite(tq) & np.isfinite(sp)
+
+
+def _capped(spec, cap, fin, rms_n):
+    """:func:`motor_verdicts` from :func:`motor_rated_cap` at one RMS (N)."""
+    tr = spec.torque_per_n * rms_n
+    with np.errstate(invalid="ignore"):
+        return (cap >= tr) & fin & np.isfinite(tr)
+
+
 def motor_capacity(spec, A, bg, pose_peak, pose_finite, corners, t_min, geometric_ok=None):
     """(passed, peak torque N*m) per patient; A (m, G, 2, 4), bg (m, G, 2), pose_peak / pose_finite (m, G) over
     the box (required and largest finite). Where every pose is held, the largest per-cable RMS lies between
@@ -124,7 +146,8 @@ def motor_capacity(spec, A, bg, pose_peak, pose_finite, corners, t_min, geometri
     arm = pose_arm.max(1)
     pose_t = np.where(np.isfinite(pose_finite), pose_finite, np.nan)  # a pose held at no corner: the peak stands for it
     q = np.sqrt(np.mean(np.where(held[:, None], pose_peak, 0.0) ** 2, 1))  # the poses' peaks: a looser upper end
-    first, _ = motor_verdicts(spec, np.where(held, q, pk), pk, arm, pose_t, pose_arm)
+    cap, tq, fin = motor_rated_cap(spec, pk, arm, pose_t, pose_arm)  # the peak and speed rules, once
+    first = _capped(spec, cap, fin, np.where(held, q, pk))
     rest = np.flatnonzero(held & ~first)  # each corner's own peak only where the looser end does not decide
     if rest.size:
         q2 = np.zeros(rest.size)
@@ -134,8 +157,8 @@ def motor_capacity(spec, A, bg, pose_peak, pose_finite, corners, t_min, geometri
             q2 += np.mean(np.where(np.isfinite(pc), pc, 0.0).reshape(rest.size, G) ** 2, 1) / len(corners)
         q[rest] = np.sqrt(q2)
     q_hi = np.where(held, q, pk)  # a pose not held: its held corners' tensions are at most the largest
-    hi, tq = motor_verdicts(spec, q_hi, pk, arm, pose_t, pose_arm)
-    lo, _ = motor_verdicts(spec, np.where(held, np.maximum(q / 2.0, t_min), t_min), pk, arm, pose_t, pose_arm)
+    hi = _capped(spec, cap, fin, q_hi)
+    lo = _capped(spec, cap, fin, np.where(held, np.maximum(q / 2.0, t_min), t_min))
     ok = hi.copy()
     open_ = lo & ~hi
     # resolved exactly where the fit depends on it (every pose held within t_max, the geometry's checks
