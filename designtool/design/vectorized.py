@@ -152,8 +152,10 @@ def motor_capacity(spec, A, bg, pose_peak, pose_finite, corners, t_min, geometri
     if rest.size:
         q2 = np.zeros(rest.size)
         Af, bf = A[rest].reshape(-1, 2, 4), bg[rest].reshape(-1, 2)
-        for c in corners:  # the closed form at a zero box, load shifted to the corner
-            pc, _ = _envelope.box_peak_tensions(Af, bf + c, 0.0, 0.0, t_min)
+        # each corner's closed-form peak (the load shifted to the corner), the four on one zonotope per pose
+        pcs = _envelope.required_peak_tensions(Af, bf[:, None, :] + np.asarray(corners)[None], t_min)  # (P, 4)
+        for k in range(len(corners)):
+            pc = pcs[:, k]
             q2 += np.mean(np.where(np.isfinite(pc), pc, 0.0).reshape(rest.size, G) ** 2, 1) / len(corners)
         q[rest] = np.sqrt(q2)
     q_hi = np.where(held, q, pk)  # a pose not held: its held corners' tensions are at most the largest
