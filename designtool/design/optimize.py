@@ -12,7 +12,8 @@ the anatomy's; the pretension changes the stiffness only, not the required peak 
 Objective: the required peak tension ``max over poses and box corners of t*(b)`` (the closed form
 ``envelope.box_peak_tensions`` on the structure matrix, the value the vertex solver of
 ``designtool design`` returns), infinite for a design that fails a geometric check (force closure, no
-singularity, clearance, coronal arc, stroke) on the evaluation grid.
+singularity, clearance, coronal arc, stroke) on the evaluation grid or that no motor with a printed unit
+carries (the motor rule of ``motor_capacity``, ``search.evaluate(motor=...)``; docs/optimize.md).
 
 Search (deterministic, no random numbers):
 
@@ -48,8 +49,8 @@ from .pipeline import ROBOT_RADIUS_RANGE_MM, Design, DesignOptions, build_design
 from .search import (MAX_ACCEPT_TRIES, TWIST_PATTERNS, Candidate, Evaluation, PatientFrame, Search,  # noqa: F401
                      evaluate, patient_frame, step_rad)
 
-METHOD = ("optimize/2: screen line pairs x radii x twist, pattern search on the hole grid, Nelder-Mead on the radii, "
-          "pattern search inside the parts' screen")
+METHOD = ("optimize/3: screen line pairs x radii x twist, pattern search on the hole grid, Nelder-Mead on the radii, "
+          "pattern search inside the parts' screen; a motor with a printed unit carries every candidate")
 GEOMETRIC_CHECKS = ("force_closure", "no_singularity", "clearance", "coronal_arc_covers_rom", "stroke_within_limits")
 
 
