@@ -112,13 +112,19 @@ def motor_rated_cap(spec, peak_n, arm_mm, pose_peak_n, pose_arm_mm):
     motors whose peak and pose-by-pose speed rules (``actuation.motor_fits``) pass, -inf where none, and
     whether the peak torque and speed are finite. Some motor fits iff ``torque_per_n x rms <= cap`` (the same
     comparisons as ``motor_verdicts``: rated >= RMS for one of those motors), so the verdicts of several RMS
-    bounds cost one pass over the motors."""
-    tq, sp = spec.torque_per_n * peak_n, spec.rpm_per_mm * arm_mm
+    bounds cost one pass over the motors, each on the patients no stronger-rated motor passed. Patients (m,),
+    poses (m, G)."""
+    tq, sp = spec.torque_per_n * np.asarray(peak_n, float), spec.rpm_per_mm * np.asarray(arm_mm, float)
     ptq, psp = spec.torque_per_n * np.asarray(pose_peak_n, float), spec.rpm_per_mm * np.asarray(pose_arm_mm, float)
-    cap = np.full(np.shape(tq), -np.inf)
-    for m in spec.motors:
-        _, p_ok, s_ok, _ = _actuation.motor_fits(m, 0.0, tq, sp, spec.derating, ptq, psp)
-        cap = np.where(p_ok & s_ok, np.maximum(cap, m.rated_torque_nm), cap)
+    cap = np.full(tq.shape, -np.inf)
+    todo = np.arange(tq.size)  # (m,) patients, poses (m, G); the strongest rated first: its pass is the largest
+    for m in sorted(spec.motors, key=lambda m: -m.rated_torque_nm):
+        if not todo.size:
+            break
+        _, p_ok, s_ok, _ = _actuation.motor_fits(m, 0.0, tq[todo], sp[todo], spec.derating, ptq[todo], psp[todo])
+        hit = p_ok & s_ok
+        cap[todo[hit]] = m.rated_torque_nm
+        todo = todo[~hit]
     return cap, tq, np.isfinite(tq) & np.isfinite(sp)
 
 
@@ -148,7 +154,9 @@ def motor_capacity(spec, A, bg, pose_peak, pose_finite, corners, t_min, geometri
     q = np.sqrt(np.mean(np.where(held[:, None], pose_peak, 0.0) ** 2, 1))  # the poses' peaks: a looser upper end
     cap, tq, fin = motor_rated_cap(spec, pk, arm, pose_t, pose_arm)  # the peak and speed rules, once
     first = _capped(spec, cap, fin, np.where(held, q, pk))
-    rest = np.flatnonzero(held & ~first)  # each corner's own peak only where the looser end does not decide
+    # each corner's own peak only where the looser end does not decide and some motor could still fit (its peak and
+    # speed rules pass and its rated torque covers t_min, the least RMS): elsewhere every bound's verdict is False
+    rest = np.flatnonzero(held & ~first & _capped(spec, cap, fin, np.full(m, float(t_min))))
     if rest.size:
         q2 = np.zeros(rest.size)
         Af, bf = A[rest].reshape(-1, 2, 4), bg[rest].reshape(-1, 2)
