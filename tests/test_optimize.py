@@ -472,3 +472,36 @@ def test_the_optimum_s_printed_motor_carries_it_by_an_independent_path(optimised
     assert not any(carried_by(demand, p) for p in printed)
     assert carried_by(demand, "dynamixel-xm540-w150")  # the motor that design got, which has no printed unit
     assert old.actuation.motor_choice.motor.name not in printed
+
+
+def test_the_lazy_motor_rule_picks_the_move_the_full_scores_pick():
+    """``Search.best_move`` applies the motor rule lazily (geometric scores first, then the motor in their order):
+    from points where the motor rule rejects some moves, its move is the argmin of the full scores (every move
+    evaluated with the motor rule), below any current score; without a motor rule the geometric argmin."""
+    from designtool.design import search
+
+    spec = PatientSpec(sex="male", percentile=50)
+    o = SMALL.checked()
+    pf = search.patient_frame(spec, o)
+    s = search.Search(pf, o, optimize.OptimizeOptions(), motor="printed")
+    free = search.Search(pf, o, optimize.OptimizeOptions())
+    rejected = found = skipped = 0
+    for rp, rb, ang in ((132.5, 132.5, (15.0, -160.0, 90.0, -85.0)), (120.0, 150.0, (10.0, -165.0, 90.0, -80.0)),
+                        (100.0, 100.0, (30.0, -150.0, 120.0, -60.0)), (120.0, 120.0, (35.0, -140.0, 120.0, -50.0))):
+        cur = s.make(rp, rb, np.radians(ang))
+        moves = s.moves(cur, 8.0)
+        full = s.run(moves, 7).score
+        geo = s.run(moves, 7, motor=False).score
+        rejected += int(np.sum(np.isfinite(geo) & ~np.isfinite(full)))
+        k = int(np.argmin(full))
+        skipped += int(np.isfinite(full[k]) and int(np.argmin(geo)) != k)  # the geometric best is not carried
+        for cut in (np.inf, float(full[k]) + 1.0, float(full[k])):  # the last: nothing strictly below
+            m, v = s.best_move(moves, {}, 7, cut)
+            if np.isfinite(full[k]) and full[k] < cut - 1e-9:
+                assert m == moves[k] and v == full[k]
+                found += 1
+            else:
+                assert m is None
+        m, v = free.best_move(moves, {}, 7, np.inf)
+        assert m == moves[int(np.argmin(geo))]
+    assert rejected >= 3 and found >= 2 and skipped >= 1  # the motor rule decides some moves, some are carried
