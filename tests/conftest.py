@@ -16,13 +16,32 @@ sys.path.insert(0, os.path.dirname(__file__))
 
 def pytest_configure(config):
     """One slice cache for the run (cad/slicer.py), shared by the xdist workers (they inherit the
-    environment), removed at the end: the user's own cache is neither read nor filled by the tests."""
-    if hasattr(config, "workerinput") or os.environ.get("DESIGNTOOL_SLICE_CACHE"):
+    environment), removed at the end: the user's own cache is neither read nor filled by the tests.
+    Under xdist the files go to the workers longest first (tests/_schedule_support.py), not in xdist's
+    order by test count; ``DESIGNTOOL_TEST_DURATIONS=FILE`` writes this run's seconds per file."""
+    if hasattr(config, "workerinput"):
+        return
+    if os.environ.get("DESIGNTOOL_TEST_DURATIONS"):
+        import _schedule_support
+
+        config.pluginmanager.register(_schedule_support.Recorder(os.environ["DESIGNTOOL_TEST_DURATIONS"]),
+                                      "designtool-test-durations")
+    if getattr(config.option, "dist", "no") in ("loadfile", "loadscope"):
+        config.option.loadscopereorder = False  # keep the order of pytest_collection_modifyitems below
+    if os.environ.get("DESIGNTOOL_SLICE_CACHE"):
         return
     import tempfile
 
     config._slice_cache = tempfile.mkdtemp(prefix="designtool-test-slices-")
     os.environ["DESIGNTOOL_SLICE_CACHE"] = config._slice_cache
+
+
+def pytest_collection_modifyitems(config, items):
+    """In an xdist worker: whole files, longest first (both workers collect the same order)."""
+    if hasattr(config, "workerinput"):
+        import _schedule_support
+
+        _schedule_support.order_items(items, _schedule_support.load_table())
 
 
 def pytest_unconfigure(config):

@@ -198,11 +198,11 @@ def _mutated_doc(valid_doc, path, action):
 
 
 def _mutated_text(valid_doc, path, action):
-    import copy
-
-    doc = copy.deepcopy(valid_doc)
-    parent = doc
+    """The manifest's text with one mutation. Only the containers on ``path`` are copied (shallow), the
+    rest is shared with ``valid_doc``, which is never changed: the same text as a deep copy mutated."""
+    doc = parent = valid_doc.copy()
     for k in path[:-1]:
+        parent[k] = parent[k].copy()
         parent = parent[k]
     if action == "drop":
         del parent[path[-1]]
@@ -219,6 +219,9 @@ def test_every_manifest_mutation_is_refused_by_name_or_accepted(valid_doc, tmp_p
     f = tmp_path / "m.json"
     faults, refused, accepted = [], 0, []
     for path, action in _mutations(valid_doc):
+        # a new file each time: truncating and rewriting one file makes ext4 flush it to disk (auto_da_alloc),
+        # ~4 ms a case, a third of the sweep
+        f.unlink(missing_ok=True)
         f.write_text(_mutated_text(valid_doc, path, action))
         try:
             rec = load_manifest(str(f), "design")
