@@ -22,7 +22,9 @@ $(STAMP): environment.txt pyproject.toml
 demo: $(STAMP)
 	$(VENV)/bin/designtool demo
 
-# two test processes (pytest-xdist), a test file per process: the CI machine has 2 cores
+# two test processes (pytest-xdist), a test file per process: the CI machine has 2 cores; the files go
+# longest first (tests/conftest.py, tests/durations.json; DESIGNTOOL_TEST_DURATIONS=tests/durations.json
+# make test measures the table again)
 TEST_JOBS ?= 2
 
 test: $(STAMP)
