@@ -1,46 +1,50 @@
-"""Every notebook in notebooks/ runs headless (nbclient, Agg backend) without error, stored without
-outputs. Each runs in its own process group under a hard limit and is never retried: the ~300 s
-stall that once needed a retry is fixed at its cause (tests/notebook_runner.py, docs/frontend.md).
-The selected notebooks start together, two at a time (one kernel per core of a 2-core runner), when
-the first of them is tested. The same notebooks also run through a JupyterLab server's kernels:
-tests/test_browser.py."""
+"""Every notebook in notebooks/ runs without error through a JupyterLab server's kernels (``make lab``'s
+path, tests/_notebook_support.py: a session per notebook through the REST API, every code cell over the
+kernel's websocket, Agg backend), and is stored without outputs. Each notebook sits alone in a folder of
+the server's root (its kernel's working directory) and has a hard limit; none is retried. The selected
+notebooks start together, two kernels at a time (one per core of a 2-core runner), when the first of
+them is tested. The lab page itself in Chromium: tests/test_browser_lab.py.
+
+(They ran twice before, headless with nbclient here and again through the server in the browser test:
+the same cells in the same kernel, the same truth; the server's run is kept, the path users take.)"""
+import asyncio
 import concurrent.futures
 import os
-import pathlib
-import signal
-import subprocess
-import sys
 
 import nbformat
 import pytest
 
-NB_DIR = pathlib.Path(__file__).resolve().parent.parent / "notebooks"
+from _browser_support import NB_DIR
+from _notebook_support import lab_server, run_in_server
+
 NOTEBOOKS = sorted(NB_DIR.glob("*.ipynb"))
-RUNNER = pathlib.Path(__file__).with_name("notebook_runner.py")
 HARD_LIMIT_S = 180
 PARALLEL = max(1, min(2, os.cpu_count() or 1))
 
 
-def _run(path, cwd):
-    env = dict(os.environ, MPLBACKEND="Agg", DESIGNTOOL_APP_OUT=str(cwd))  # app.ipynb builds nothing, but stays in tmp
-    proc = subprocess.Popen([sys.executable, str(RUNNER), str(path), str(cwd)], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, env=env, start_new_session=True)
+def _run(base, token, work, path):
+    """None when the notebook ran, else the reason (its error, or the hard limit)."""
+    async def go():
+        await asyncio.wait_for(run_in_server(base, token, f"{path.stem}/{path.name}", work / path.stem / path.name,
+                                             timeout_s=HARD_LIMIT_S), HARD_LIMIT_S)
+
     try:
-        _, err = proc.communicate(timeout=HARD_LIMIT_S)
-    except subprocess.TimeoutExpired:
-        os.killpg(proc.pid, signal.SIGKILL)
-        _, err = proc.communicate()
-        return None, err
-    return proc.returncode, err
+        asyncio.run(go())
+    except (asyncio.TimeoutError, TimeoutError):
+        return f"{path.name} did not finish within {HARD_LIMIT_S} s"
+    except AssertionError as e:
+        return str(e)
+    return None
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="module")
 def runs(request, tmp_path_factory):
-    """Futures of (returncode, stderr) of every selected notebook, started in a pool of PARALLEL."""
+    """Futures of the outcome of every selected notebook, started in a pool of PARALLEL on one server."""
     selected = [item.callspec.params["path"] for item in request.session.items
                 if getattr(item, "originalname", None) == "test_notebook_runs" and hasattr(item, "callspec")]
-    with concurrent.futures.ThreadPoolExecutor(PARALLEL) as pool:
-        yield {p: pool.submit(_run, p, tmp_path_factory.mktemp(p.stem)) for p in selected}
+    with lab_server(tmp_path_factory.mktemp("lab"), per_notebook_dirs=True) as (base, token, work), \
+            concurrent.futures.ThreadPoolExecutor(PARALLEL) as pool:
+        yield {p: pool.submit(_run, base, token, work, p) for p in selected}
 
 
 def test_there_are_notebooks():
@@ -53,6 +57,5 @@ def test_notebook_runs(path, runs):
     for cell in nb.cells:
         if cell.cell_type == "code":
             assert not cell.get("outputs"), f"{path.name} is stored with outputs"
-    rc, err = runs[path].result()
-    assert rc is not None, f"{path.name} did not finish within {HARD_LIMIT_S} s:\n{err[-4000:]}"
-    assert rc == 0, f"{path.name} failed:\n{err[-4000:]}"
+    fault = runs[path].result()
+    assert fault is None, fault
