@@ -197,9 +197,14 @@ def _mutated_doc(valid_doc, path, action):
     return json.loads(_mutated_text(valid_doc, path, action), parse_constant=lambda c: None)
 
 
+_SLOT = {}  # the last (valid_doc, path) and its text with the sentinel there: the tokens of a path share it
+
+
 def _mutated_text(valid_doc, path, action):
     """The manifest's text with one mutation. Only the containers on ``path`` are copied (shallow), the
     rest is shared with ``valid_doc``, which is never changed: the same text as a deep copy mutated."""
+    if action != "drop" and _SLOT.get("doc") is valid_doc and _SLOT.get("path") == path:
+        return _SLOT["text"].replace(f'"{SENTINEL}"', TOKENS[action])
     doc = parent = valid_doc.copy()
     for k in path[:-1]:
         parent[k] = parent[k].copy()
@@ -208,7 +213,8 @@ def _mutated_text(valid_doc, path, action):
         del parent[path[-1]]
         return json.dumps(doc)
     parent[path[-1]] = SENTINEL
-    return json.dumps(doc).replace(f'"{SENTINEL}"', TOKENS[action])
+    _SLOT.update(doc=valid_doc, path=path, text=json.dumps(doc))
+    return _SLOT["text"].replace(f'"{SENTINEL}"', TOKENS[action])
 
 
 @pytest.mark.filterwarnings("error::RuntimeWarning")  # an overflow warning is a second stderr line in the CLI
