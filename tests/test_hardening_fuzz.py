@@ -197,18 +197,24 @@ def _mutated_doc(valid_doc, path, action):
     return json.loads(_mutated_text(valid_doc, path, action), parse_constant=lambda c: None)
 
 
-def _mutated_text(valid_doc, path, action):
-    import copy
+_SLOT = {}  # the last (valid_doc, path) and its text with the sentinel there: the tokens of a path share it
 
-    doc = copy.deepcopy(valid_doc)
-    parent = doc
+
+def _mutated_text(valid_doc, path, action):
+    """The manifest's text with one mutation. Only the containers on ``path`` are copied (shallow), the
+    rest is shared with ``valid_doc``, which is never changed: the same text as a deep copy mutated."""
+    if action != "drop" and _SLOT.get("doc") is valid_doc and _SLOT.get("path") == path:
+        return _SLOT["text"].replace(f'"{SENTINEL}"', TOKENS[action])
+    doc = parent = valid_doc.copy()
     for k in path[:-1]:
+        parent[k] = parent[k].copy()
         parent = parent[k]
     if action == "drop":
         del parent[path[-1]]
         return json.dumps(doc)
     parent[path[-1]] = SENTINEL
-    return json.dumps(doc).replace(f'"{SENTINEL}"', TOKENS[action])
+    _SLOT.update(doc=valid_doc, path=path, text=json.dumps(doc))
+    return _SLOT["text"].replace(f'"{SENTINEL}"', TOKENS[action])
 
 
 @pytest.mark.filterwarnings("error::RuntimeWarning")  # an overflow warning is a second stderr line in the CLI
@@ -219,6 +225,9 @@ def test_every_manifest_mutation_is_refused_by_name_or_accepted(valid_doc, tmp_p
     f = tmp_path / "m.json"
     faults, refused, accepted = [], 0, []
     for path, action in _mutations(valid_doc):
+        # a new file each time: truncating and rewriting one file makes ext4 flush it to disk (auto_da_alloc),
+        # ~4 ms a case, a third of the sweep
+        f.unlink(missing_ok=True)
         f.write_text(_mutated_text(valid_doc, path, action))
         try:
             rec = load_manifest(str(f), "design")
