@@ -304,14 +304,16 @@ def run_row(row: Row, out_root, bed=hw.DEFAULT_BED_MM, do_slice=False, do_valida
 
 
 def parts_violations(design, rec=None):
-    """The impossible-geometry list of a design's printed parts (``cad.parts`` builders, no meshing): empty
-    when the parts can be built. The optimiser's further constraint (docs/optimize.md). ``rec``: the
-    design's record when the caller has it (the builders' per-record layouts are then reused)."""
-    from ..cad import parts
+    """The impossible-geometry list of a design's printed parts (``cad.parts`` builders, no meshing, no solids:
+    ``cad.geometry.no_solids``; the violations are found on the 2D features): empty when the parts can be
+    built. The optimiser's further constraint (docs/optimize.md). ``rec``: the design's record when the
+    caller has it (the builders' per-record layouts are then reused)."""
+    from ..cad import geometry, parts
     from ..io.manifest import record_of
 
     rec = record_of(design) if rec is None else rec
-    return [v for b in parts.BUILDERS for v in b(rec).violations]
+    with geometry.no_solids():
+        return [v for b in parts.BUILDERS for v in b(rec).violations]
 
 
 def optimize_buildable(spec, options=None, printer=None):

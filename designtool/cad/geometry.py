@@ -1,6 +1,8 @@
 """Solid primitives (manifold3d), 2D cut features with their wall constraints, and the bed split."""
 from __future__ import annotations
 
+import contextlib
+import contextvars
 import dataclasses
 import math
 import os
@@ -58,7 +60,29 @@ def stadium_2d(p0, p1, r, segments=hw.SEGMENTS_SMALL):
     return m3.CrossSection.batch_hull([a, b])
 
 
+_NO_SOLIDS = contextvars.ContextVar("designtool_no_solids", default=False)
+
+
+@contextlib.contextmanager
+def no_solids():
+    """Within: every :func:`prism` is the empty solid (``manifold3d.Manifold()``, no extrusion), so that the
+    part builders run for their 2D features and checks only (``PartSpec.violations``, ``cuts``, ``profile``):
+    the optimiser's parts screen (``batch.parts_screen``). The solids made within are not the parts."""
+    token = _NO_SOLIDS.set(True)
+    try:
+        yield
+    finally:
+        _NO_SOLIDS.reset(token)
+
+
+def solids_off():
+    """True within :func:`no_solids`."""
+    return _NO_SOLIDS.get()
+
+
 def prism(cs, h, z0=0.0):
+    if _NO_SOLIDS.get():
+        return m3.Manifold()
     return m3.Manifold.extrude(cs, h).translate([0.0, 0.0, float(z0)])
 
 
@@ -85,7 +109,10 @@ _SEG = {"0": "abcdef", "1": "bc", "2": "abged", "3": "abgcd", "4": "fgbc", "5": 
 
 
 def seven_segment(text, height, stroke=hw.ENGRAVE_STROKE):
-    """2D strokes of ``text`` in seven-segment style, centred at the origin, baseline along x."""
+    """2D strokes of ``text`` in seven-segment style, centred at the origin, baseline along x (an engraving:
+    empty within :func:`no_solids`)."""
+    if _NO_SOLIDS.get():
+        return m3.CrossSection()
     w = 0.6 * height
     gap = 0.45 * height
     pieces = []

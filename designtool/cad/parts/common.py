@@ -105,7 +105,7 @@ def gap_positions(angles):
 
 
 def cut_all(solid, cuts, z0, h):
-    if not cuts:
+    if not cuts or g.solids_off():  # the screen's builds (geometry.no_solids): no cut solids to make
         return solid
     return solid - m3.Manifold.batch_boolean([c.solid(z0, h) for c in cuts], m3.OpType.Add)
 
@@ -139,12 +139,14 @@ class Engraving:
 def engraving_marks(shapes, top_z):
     """The :class:`Engraving` of 2D strokes (united in 2D) ENGRAVE_DEPTH deep below ``top_z``; None without strokes."""
     shapes = [s for s in shapes if s is not None]
-    if not shapes:
+    if not shapes or g.solids_off():  # the screen's builds (geometry.no_solids) engrave nothing
         return None
     return Engraving(m3.CrossSection.batch_boolean(shapes, m3.OpType.Add), float(top_z))
 
 
 def tick_mark(p0, p1):
+    if g.solids_off():  # an engraving only (engraving_marks): none in the screen's builds
+        return m3.CrossSection()
     return g.stadium_2d(p0, p1, hw.ENGRAVE_STROKE / 2, 8)
 
 

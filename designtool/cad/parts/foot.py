@@ -286,7 +286,9 @@ def _notch_solid(notches, h):
     between them would be a sliver no printer makes, so it goes too), as one prism through the plate
     (z -1 .. h + 1). Every notch has the same z range, so they are united in 2D (Clipper2, then one
     extrusion): the same solid as the 3D union of the ~500 prisms (volume to 1e-10), at 1/50 of the
-    cost (docs/batch.md)."""
+    cost (docs/batch.md). The empty solid within ``geometry.no_solids`` (the optimiser's parts screen)."""
+    if g.solids_off():
+        return m3.Manifold()
     out = [g.stadium_2d(n.p0, n.p1, n.r) for n in notches]
     W = g._walls(list(notches), list(notches))
     for i, j in zip(*np.nonzero(np.triu((W > 0) & (W < hw.MIN_WALL_MM), 1))):
