@@ -232,12 +232,15 @@ def max_platform_radius_mm(printer=None, lo=60.0, hi=180.0):
     return float(a)
 
 
-def unsplittable_parts(rec: DesignRecord, printer=None):
+def unsplittable_parts(rec: DesignRecord, printer=None, specs=None):
     """The ring parts of a design that no split can bring onto the bed (no plan whose sectors may fit:
-    the cheap first tests of the build, no meshing); [] when each has a candidate. A fast screen for the
-    optimiser (batch.parts_buildable) before it builds a design's parts in full."""
+    the cheap first tests of the build, no meshing, no solids: the 2D layers only); [] when each has a
+    candidate. A fast screen for the optimiser (batch.parts_buildable) before it builds a design's parts
+    in full. ``specs``: the builders' parts of ``rec`` (``P.BUILDERS`` in order) when the caller has them."""
     printer = printers.get_printer(printer)
-    specs = [b(rec) for b in P.BUILDERS]
+    if specs is None:
+        with g.no_solids():
+            specs = [b(rec) for b in P.BUILDERS]
     first = {n for s in specs for n in s.avoid_bars_of}
     bars, out = {}, []
     for s in sorted(specs, key=lambda s: s.name not in first):

@@ -22,10 +22,11 @@ _PER_RECORD = {}
 def per_record(fn):
     """Memoise ``fn(rec, *args)`` for the life of the record (a frozen ``DesignRecord``; ``args`` hashable): a
     builder's derived layout (the meter's, its mounts) is asked for by many parts of one build and by the
-    optimiser's screen, and is the same each time. The result must not be mutated (tuples, frozen dataclasses)."""
+    optimiser's screen, and is the same each time. The result must not be mutated (tuples, frozen dataclasses).
+    A result made within ``geometry.no_solids`` (the screen's builds) is kept apart: its solids are empty."""
     @functools.wraps(fn)
     def wrapper(rec, *args):
-        key = (id(rec), fn.__qualname__, args)
+        key = (id(rec), fn.__qualname__, args, g.solids_off())
         if key not in _PER_RECORD:
             _PER_RECORD[key] = fn(rec, *args)
             weakref.finalize(rec, _PER_RECORD.pop, key, None)
