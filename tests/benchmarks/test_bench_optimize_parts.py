@@ -1,0 +1,73 @@
+"""``design --optimize`` with the parts (issues 30, 32): ``batch.optimize_buildable`` per patient, CPU time of
+each tree in its own process (``time.process_time`` around the call, imports and a warm-up design outside),
+the pinned baseline bee94b9 (``conftest.BASELINE_COMMIT``, ``git archive``) beside this tree; and the tree
+before the speed work (83b7eb7) run the same way, whose optimum (design id, peak, radii, holes, the
+search's counts) this tree must give unchanged: the speed work changes no result.
+
+Printed per patient: CPU s of the baseline, of the tree before and of this one, the ratios (issue 30's target:
+<= 0.3x bee94b9's). Only the identity is asserted: the ratio is a figure (the remaining cost is the one full
+build and assembly check of the optimum, the issue-32 build work). ``DESIGNTOOL_BENCH_OPT_PATIENTS=all`` runs
+the five patients of the record (default, man P50, woman P50, woman P5, man P5) instead of two.
+"""
+import json
+import os
+
+import pytest
+
+from conftest import Tree, _extract, load_now, report
+
+BEFORE_COMMIT = "83b7eb7"  # main before the optimiser's speed work (issue 30 item 6): the results must not change
+
+PATIENTS = {"default": {}, "man-p50": {"sex": "male", "percentile": 50}, "woman-p50": {"sex": "female", "percentile": 50},
+            "woman-p5": {"sex": "female", "percentile": 5}, "man-p5": {"sex": "male", "percentile": 5}}
+
+SCRIPT = r"""
+import json, sys, time
+try:
+    from designtool.patient.ankle import PatientSpec
+except ImportError:
+    from designtool.ankle import PatientSpec
+try:
+    from designtool.design import optimize
+except ImportError:
+    from designtool import optimize
+from designtool.batch import optimize_buildable
+from designtool.cad import assembly, build  # noqa: F401  (imports outside the timing)
+from designtool.design import build_design
+build_design()
+spec = PatientSpec(**json.loads(sys.argv[1]))
+t = time.process_time()
+r = optimize_buildable(spec)
+cpu = time.process_time() - t
+doc = optimize.result_doc(r)
+print(json.dumps({"cpu_s": cpu, "optimum": doc["optimum"], "further_constraint": doc["further_constraint"],
+                  "evaluations": doc["evaluations"]}))
+"""
+
+
+@pytest.fixture(scope="module")
+def before(tmp_path_factory):
+    return Tree("before", _extract(BEFORE_COMMIT, tmp_path_factory.mktemp(f"before-{BEFORE_COMMIT}")))
+
+
+def test_optimise_with_parts_against_the_baseline_and_unchanged(trees, before):
+    names = list(PATIENTS) if os.environ.get("DESIGNTOOL_BENCH_OPT_PATIENTS") == "all" else ["default", "woman-p5"]
+    tot = {"old": 0.0, "before": 0.0, "new": 0.0}
+    load0 = load_now()
+    for name in names:
+        arg = json.dumps(PATIENTS[name])
+        got = {"old": trees["old"].script(SCRIPT, arg), "before": before.script(SCRIPT, arg),
+               "new": trees["new"].script(SCRIPT, arg)}
+        for k in tot:
+            tot[k] += got[k]["cpu_s"]
+        b, n = got["before"], got["new"]
+        assert n["optimum"] == b["optimum"], f"{name}: the optimum changed"
+        assert (n["further_constraint"], n["evaluations"]) == (b["further_constraint"], b["evaluations"]), name
+        o = n["optimum"]
+        report(f"optimise_parts_{name}", baseline_cpu_s=got["old"]["cpu_s"], before_cpu_s=b["cpu_s"], cpu_s=n["cpu_s"],
+               ratio_vs_baseline=n["cpu_s"] / got["old"]["cpu_s"], ratio_vs_before=n["cpu_s"] / b["cpu_s"],
+               peak_n=o["required_peak_tension_n"], baseline_peak_n=got["old"]["optimum"]["required_peak_tension_n"],
+               screened=n["further_constraint"].get("screened", 0), offered=n["further_constraint"]["offered"])
+    report("optimise_parts_total", patients=len(names), baseline_cpu_s=tot["old"], before_cpu_s=tot["before"],
+           cpu_s=tot["new"], ratio_vs_baseline=tot["new"] / tot["old"], ratio_vs_before=tot["new"] / tot["before"],
+           target_ratio=0.3, load_before=load0, load_after=load_now())
