@@ -10,7 +10,7 @@ import dataclasses
 import numpy as np
 import pytest
 from designtool import batch
-from designtool.batch import run
+from designtool.batch import parts_check as run
 from designtool.cad import build, geometry, parts
 from designtool.design import DesignOptions, build_design
 from designtool.io.manifest import record_of
