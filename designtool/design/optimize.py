@@ -141,11 +141,20 @@ def optimize_design(spec: PatientSpec = PatientSpec(), options: DesignOptions = 
     s = Search(pf, options, opt)
     results = s.run_search()
     ok = (lambda d: True) if accept is None else accept
+    built = {}  # (radii, holes) of the options -> Design: a candidate the screen built is not built again below
+
+    def design_of(cand):  # the same options (the rest is ``options``): the same design
+        o = _options_of(cand, options, pf.left)
+        k = (o.robot_platform_radius_mm, o.robot_base_radius_mm, o.anchor_angles_deg)
+        if k not in built:
+            built[k] = build_design(spec, o)
+        return built[k]
+
     best, rejected, tried = None, 0, set()
     queue = [c for _, c in results[:2]]
     queue += [c for _, c in results[2:]] + ([c for v, c in s.screened if np.isfinite(v)] if accept else [])
     if screen is not None:
-        best, rejected, tried = _constrained(spec, options, pf, s, queue, screen, ok)
+        best, rejected, tried = _constrained(s, queue, screen, ok, design_of)
         queue = [] if best is not None and best.passed else queue  # else: the ranked list as before
     for k, cand in enumerate(queue):
         if k >= 2 and (best is not None and best.passed or k >= MAX_ACCEPT_TRIES):
@@ -155,7 +164,7 @@ def optimize_design(spec: PatientSpec = PatientSpec(), options: DesignOptions = 
         if cand.key(opt.radius_resolution_mm) in tried:
             continue
         tried.add(cand.key(opt.radius_resolution_mm))
-        d = build_design(spec, _options_of(cand, options, pf.left))
+        d = design_of(cand)
         if not ok(d):
             rejected += 1
             continue
@@ -170,9 +179,9 @@ def optimize_design(spec: PatientSpec = PatientSpec(), options: DesignOptions = 
                                                                           "screened": s.screen_calls})
 
 
-def _constrained(spec, options, pf, s, queue, screen, ok):
-    """Step 4 (module doc): the search inside the set ``screen`` accepts. Returns (best design or None,
-    rejected by ``accept``, keys offered)."""
+def _constrained(s, queue, screen, ok, design_of):
+    """Step 4 (module doc): the search inside the set ``screen`` accepts (``design_of(candidate)``: its
+    design, built once). Returns (best design or None, rejected by ``accept``, keys offered)."""
     res = s.opt.radius_resolution_mm
     memo = {}
     bad = set()  # (ring, radius bucket, hole angle) a screen blamed: a candidate with such a hole is not screened
@@ -187,7 +196,7 @@ def _constrained(spec, options, pf, s, queue, screen, ok):
             if s.screen_calls >= MAX_SCREEN_CALLS or any(h in bad for h in holes(c)):
                 return False
             s.screen_calls += 1
-            d = build_design(spec, _options_of(c, options, pf.left))
+            d = design_of(c)
             geo = all(ch.passed for ch in d.checks if ch.name not in ("therapy_envelope", "cable_strength",
                                                                          "motor_capacity"))
             faults = tuple(screen(d)) if geo else ()
