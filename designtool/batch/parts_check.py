@@ -87,7 +87,7 @@ def optimize_buildable(spec, options=None, printer=None):
     with shared_screens():  # the record and screen parts of the design built in full are the screen's
         return optimize_design(spec, DesignOptions() if options is None else options, opt,
                                accept=lambda d: unit(d) and parts_buildable(d, printer),
-                               screen=lambda d: parts_screen(d) if unit(d) else ((0, ""),))
+                               screen=lambda d: parts_screen(d) if unit(d) else ((0, ""),), free_screen=parts_screen)
 
 
 def optimize_note(spec, options=None, printer=None):

@@ -29,7 +29,10 @@ Search (deterministic, no random numbers):
    ``build_design`` with the chosen radii and holes, whose checks are the verdict;
 4. *inside the buildable set* (a ``screen`` given, ``design --optimize``): the results in order until four
    pass the parts' cheap screen and every design check, then a pattern search on the design grid whose
-   every move passes the screen (holes a screen blamed are avoided), then the full ``accept``.
+   every move passes the screen (holes a screen blamed are avoided), then the full ``accept``;
+5. *without the motor rule* (a ``screen`` given): when the search without the motor rule finds a peak more
+   than ``FREE_PASS_MARGIN_N`` below step 4's optimum, step 4 again from its results (the full ``accept``
+   still asks for a printed unit): a carried design may lie beyond designs the printed motor does not carry.
 
 Twisted cables (``max_twist_deg`` > 0): the best radial screened designs are screened again with every
 twist of the grid, and the pattern searches move the twist too.
@@ -118,11 +121,12 @@ def _rank(d: Design):
 
 MAX_STARTS = 4  # screened starting points of the constrained search, each climbed and built in full
 MAX_SCREEN_CALLS = 60  # cheap parts screens (``screen``) of the constrained local search
+FREE_PASS_MARGIN_N = 0.5  # step 5 runs when the search without the motor rule beats step 4's optimum by more
 BAD_HOLE_BUCKET_MM = 5.0  # a hole a screen blamed is avoided on rings within this bucket of radius
 
 
 def optimize_design(spec: PatientSpec = PatientSpec(), options: DesignOptions = DesignOptions(),
-                    opt: OptimizeOptions = OptimizeOptions(), accept=None, screen=None) -> OptimizeResult:
+                    opt: OptimizeOptions = OptimizeOptions(), accept=None, screen=None, free_screen=None) -> OptimizeResult:
     """The heuristic design of ``options`` and the optimum over the radii, holes and twist (module doc).
 
     ``accept(design) -> bool`` is a further constraint a higher layer knows (the printed parts build and
@@ -132,7 +136,8 @@ def optimize_design(spec: PatientSpec = PatientSpec(), options: DesignOptions = 
     doc, step 4): the unconstrained results in order until four pass the screen and every design check,
     then a pattern search from it whose every move must pass the screen too, then ``accept``; without it the
     candidates are offered best first until one passing every check is accepted (at most
-    :data:`MAX_ACCEPT_TRIES` builds)."""
+    :data:`MAX_ACCEPT_TRIES` builds). ``free_screen``: the screen of step 5 (the parts alone, where
+    ``screen`` also refuses a motor without a printed unit; ``accept`` asks for it at the end)."""
     options = options.checked()
     opt = opt.checked()
     if options.anchor_angles_deg is not None:
@@ -156,6 +161,20 @@ def optimize_design(spec: PatientSpec = PatientSpec(), options: DesignOptions = 
     queue += [c for _, c in results[2:]] + ([c for v, c in s.screened if np.isfinite(v)] if accept else [])
     if screen is not None:
         best, rejected, tried = _constrained(s, queue, screen, ok, design_of)
+        # 5. the search without the motor rule, when its best is better: a design the printed motor carries can
+        # lie beyond candidates it does not carry (the woman P50: 107.5 N there, 124.8 N climbing inside the
+        # carried set); ``accept`` still asks for the printed unit, so only a carried end point is taken
+        free = Search(pf, options, opt)
+        free_results = free.run_search()
+        bar = _rank(best)[2] if best is not None and best.passed else np.inf
+        if free_results and free_results[0][0] < bar - FREE_PASS_MARGIN_N:
+            fq = [c for _, c in free_results] + [c for v, c in free.screened if np.isfinite(v)]
+            b2, r2, t2 = _constrained(free, fq, screen if free_screen is None else free_screen, ok, design_of)
+            rejected += r2
+            tried |= t2
+            s.screen_calls += free.screen_calls
+            if b2 is not None and b2.passed and (best is None or not best.passed or _rank(b2) < _rank(best)):
+                best = b2
         queue = [] if best is not None and best.passed else queue  # else: the ranked list as before
     for k, cand in enumerate(queue):
         if k >= 2 and (best is not None and best.passed or k >= MAX_ACCEPT_TRIES):
