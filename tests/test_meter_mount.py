@@ -186,31 +186,49 @@ def test_bom_lists_the_sensors_and_the_acquisition_hardware(built):
     rows = E.bom(rec, parts)
     cat = _catalogue()
     by = {r["item"]: r for r in rows}
-    for key, n in (("wire-wps-mk30-p", 9), ("fsr-402", 3), ("adc-ads1115", 3), ("mcu-arduino-mega-2560", 1)):
+    wire = [r["item"] for r in rows if r["item"].startswith("ASM POSIWIRE WS31C")]
+    assert len(wire) == 1, (name, [r["item"] for r in rows])
+    chosen = next(k for k, c in cat.items() if f"{c['maker']} {c['model']}" == wire[0])
+    for key, n in ((chosen, 9), ("fsr-402", 3), ("adc-ads1115", 3), ("mcu-arduino-mega-2560", 1)):
         c = cat[key]
         item = f"{c['maker']} {c['model']}"
         assert item in by, (name, item, sorted(by))
         assert by[item]["quantity"] == n == int(c["per_robot"])
         assert c["source"] and c["source"] in by[item]["note"]
-    # the wire sensor's range must cover the longest wire (measured here on the geometry the meshes carry)
-    assert "range >=" in by[f"{cat['wire-wps-mk30-p']['maker']} {cat['wire-wps-mk30-p']['model']}"]["note"]
+    # the wire sensor's range covers the longest wire + 20 mm (wires measured here: exits to markers by the PoE), the
+    # shortest WS31C range that does (the finest counts per mm), at most 150 g (nine on the shank)
+    longest = 0.0
+    for config in CONFIGS:
+        s = M.built_sensor(rec, config)
+        z = np.array([0.0, 0.0, M.EXIT_PLANE_Z])
+        for a1 in np.linspace(*rec.rom_deg["talocrural"], 9):
+            for a2 in np.linspace(*rec.rom_deg["subtalar"], 9):
+                T = _poe(rec, math.radians(a1), math.radians(a2))
+                mk = (T[:3, :3] @ (np.asarray(s.markers0) + z).T).T + T[:3, 3] - z
+                longest = max(longest, float(np.linalg.norm(mk[:, None] - np.asarray(s.wire_exits), axis=-1).max()))
+    fits = sorted(float(c["range_mm"]) for c in cat.values() if c["model"].startswith("POSIWIRE WS31C")
+                  and float(c["range_mm"]) >= longest + 20.0 and float(c["mass_g"]) <= 150.0)
+    assert fits and float(cat[chosen]["range_mm"]) == fits[0], (name, longest, chosen)
+    # the sensors' M2.5 screws: 4 each
+    assert sum(r["quantity"] for r in rows if r["item"].startswith("ISO 4762 socket head cap screw M2.5")) == 36
     # the meter's four M8 bolts and spacers (the same four move to the reconfigurable ring)
     assert sum(r["quantity"] for r in rows if r["item"].startswith("ISO 4762 socket head cap screw M8")) == 4
     assert any(r["item"].startswith("round spacer M8") and r["quantity"] == 4 for r in rows), [r["item"] for r in rows]
 
 
 def test_the_identification_geometry_is_the_built_one(built):
-    """The wire exits are holes of the sensor base's mesh at the exits' plane; the markers are the eyelets of the
-    arcs (the geometry a recording is read with, M.built_sensor)."""
+    """The wire exits are holes of the sensor modules' floors at the exits' plane (their underside); the markers are
+    the eyelets of the arcs (the geometry a recording is read with, M.built_sensor)."""
     name, rec, parts = built
     for config in CONFIGS:
         s = M.built_sensor(rec, config)
         ms = B.assembly_meshes(parts, config)
-        base = trimesh.util.concatenate([m for n, m in ms if n.startswith("sensor_base")])
+        base = trimesh.util.concatenate([m for n, m in ms if n.startswith("sensor_module")])
+        assert abs(base.bounds[0][2] - M.EXIT_PLANE_Z) < 1e-6, (name, base.bounds)
         ex = np.asarray(s.wire_exits).reshape(-1, 3) + [0.0, 0.0, M.EXIT_PLANE_Z + 1.0]
         assert not base.contains(ex).any(), (name, config)
         ring = np.vstack([ex + [r * math.cos(a), r * math.sin(a), 0.0] for a in np.linspace(0, 2 * math.pi, 8, endpoint=False)
-                          for r in (hw.WIRE_EXIT_D / 2 + 1.0,)])
+                          for r in (M.NOZZLE_HOLE_D / 2 + 1.0,)])
         assert base.contains(ring).mean() > 0.9, (name, config)
         arcs = trimesh.util.concatenate([m for n, m in ms if n.split("#")[0].endswith(("_a", "_b", "_c")) and _is_meter(n)])
         mk = np.asarray(s.markers0) + [0.0, 0.0, M.EXIT_PLANE_Z + 1.0]

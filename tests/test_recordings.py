@@ -22,7 +22,8 @@ from designtool.patient.ankle import PatientSpec
 
 SIZES = {"default": {}, "female_p5": dict(sex="female", percentile=5.0), "male_p95": dict(sex="male", percentile=95.0),
          "h2100_left": dict(height_mm=2100.0, side="left")}
-RESOLUTION_MM = 333.0 / (5.0 / 187.5e-6)  # a 333 mm potentiometer on the ADS1115 at +-6.144 V (5 V = 26 667 counts): 0.0125 mm
+RESOLUTION_MM = 500.0 / (5.0 / 187.5e-6)  # the longest range chosen, a 500 mm ASM WS31C potentiometer (its datasheet) on the
+# ADS1115 at +-6.144 V (TI SBAS444D: 187.5 uV per count, 5 V = 26 667 counts): 0.01875 mm
 NOISE_MM = 0.05
 TOL_DEG, TOL_MM = 0.5, 2.0  # docs/meter.md: the stated tolerance of a recording's axes (this noise and resolution)
 WIRES = [f"{m}{w}" for m in "ABC" for w in (1, 2, 3)]
@@ -114,7 +115,7 @@ def test_counts_with_a_calibration_read_the_same(design, tmp_path, capsys):
     if name != "default":
         pytest.skip("one size is enough for the counts variant")
     t, ph, L = _session(rec, seed=3)
-    f = _write(tmp_path / "rec.csv", t, ph, L, counts=(150.0, RESOLUTION_MM))
+    f = _write(tmp_path / "rec.csv", t, ph, L, counts=(50.0, RESOLUTION_MM))
     assert main(["meter", "--recording", str(f), "--design", str(path), "--force", "--json"]) == 0
     _check_axes(rec, json.loads(capsys.readouterr().out))
 

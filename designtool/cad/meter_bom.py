@@ -11,15 +11,11 @@ from .parts import meter as M
 WIRING_SLACK_M = 1.0  # sensor leads: the longest run to the board beside the robot plus this
 
 
-def wire_travel(rec, config="fixed"):
-    """(shortest, longest) wire length, mm, over the design's ROM (9 x 9 grid) with the meter as built."""
-    s = M.built_sensor(rec, config)
-    L = sensing.wire_lengths_over(s, rec.tc.twist, rec.st.twist, rec.rom_deg, 9, offset=(0.0, 0.0, M.EXIT_PLANE_Z))
-    return float(L.min()), float(L.max())
+wire_travel = M.wire_travel  # its home is the module's (the module is made for the sensor chosen from it)
 
 
 def _row(part, n, note):
-    price = "" if part.price is None else f"; {part.price:g} {part.currency} each"
+    price = "; price: not in the cited source (ask the maker)" if part.price is None else f"; {part.price:g} {part.currency} each"
     return {"item": f"{part.maker} {part.model}", "quantity": n, "unit": "pcs",
             "note": f"{note}{price}; source: {part.source}" + ("" if part.status == "complete" else f"; {part.assumptions}")}
 
@@ -27,8 +23,7 @@ def _row(part, n, note):
 def bom_rows(rec):
     """BOM rows of the meter's sensors and electronics (item, quantity, unit, note with the source)."""
     cat = sensing.load_sensors()
-    lo, hi = min(wire_travel(rec, c)[0] for c in ("fixed", "reconfigurable")), max(wire_travel(rec, c)[1] for c in ("fixed", "reconfigurable"))
-    wire, why = sensing.choose_wire_sensor(hi, cat)
+    wire, why, (lo, hi) = M.wire_sensor(rec)
     rows = []
     need = hi + sensing.WIRE_RANGE_MARGIN_MM
     if wire is None:
@@ -37,6 +32,12 @@ def bom_rows(rec):
     else:
         rows.append(_row(wire, 9, f"3 per module (Turmell-Meter), range >= {need:.0f} mm (wires {lo:.0f}-{hi:.0f} mm over the ROM)"
                                   + ("; passed over: " + "; ".join(why) if why else "")))
+    L, e = M.sensor_screw(rec)
+    if L is not None:
+        rows.append({"item": f"ISO 4762 socket head cap screw M2.5 x {L}", "quantity": 4 * 9, "unit": "pcs",
+                     "note": f"4 per draw-wire sensor, from under the module's {M.MODULE_FLOOR_MM:g} mm floor into its spacer nuts "
+                             f"({M.SENSOR.thread} x {M.SENSOR.thread_depth_mm:g} deep: {e:g} mm engaged); "
+                             "ISO 4762 M2.5: dk 4.5 mm, k 2.5 mm (cad/sensor_drawings.py)"})
     rows.append(_row(cat["fsr-402"], 3, "hindfoot and first / fifth metatarsal heads, in the sole plates' pockets"))
     rows.append({"item": "resistor 10 kOhm 0.25 W", "quantity": 3, "unit": "pcs", "note": "FSR voltage dividers (FSR 402 data sheet, Figure 2)"})
     rows.append(_row(cat["adc-ads1115"], 3, "9 wire potentiometers, single-ended, I2C addresses 0x48 0x49 0x4A"))
@@ -61,23 +62,30 @@ def setup_steps(rec):
         "",
         f"1. **Mount the meter base** under the base ring: four M8 socket-head bolts with washers from the ring's top, an "
         f"{M.MOUNT_SPACER_MM:g} mm M8 spacer between the ring and each of the base's tabs, washer and nut under the tab. "
-        f"Modules at {ang} deg (shank frame, about the shank axis), each hung on three M4 bolts and {M.MODULE_SPACER_MM:g} mm spacers.",
+        f"Modules at {ang} deg (shank frame, about the shank axis), each hung by its central column on three M4 bolts and "
+        f"{M.MODULE_SPACER_MM:g} mm spacers (washer and nut in the column's windows).",
         "2. **Hang the marker arcs** under the platform ring on the posts' bolts that face each gap (the longer bolts of the "
         "BOM): the arc's end between the ring and the post bolt's washer and nut. Nothing of the meter stands on the sole "
         "plates; the foot lies on the plates as in therapy.",
-        f"3. **Fit the draw-wire sensors** three to a module, each wire out through its exit hole and hooked to its marker "
-        f"eyelet (A, B, C: the marker of the module above it). The wires run {lo:.0f}-{hi:.0f} mm over the ROM: check that "
-        "no wire touches a cable, a post or the foot at the ends of the range.",
+        f"3. **Fit the draw-wire sensors** ({M.SENSOR.model}) three to a module, after the module is hung: each stands in its "
+        "pocket on its wire face, the wire's exit boss in the floor's exit hole, four ISO 4762 M2.5 x "
+        f"{M.sensor_screw(rec)[0]} screws from under the floor into its spacer nuts (finger tight plus a quarter turn: "
+        "the threads are in a plastic housing); lead the sensor's cable out over the pocket's wall. Hook each wire to its "
+        f"marker eyelet (A, B, C: the marker of the module above it). The wires run {lo:.0f}-{hi:.0f} mm over the ROM: check "
+        "that no wire touches a cable, a post or the foot at the ends of the range.",
         "4. **Wire the electronics**: each sensor's potentiometer to +5 V, 0 V and one ADS1115 input (A1-A3 on 0x48, B1-B3 "
         "on 0x49, C1-C3 on 0x4A); the three FSRs (heel, first and fifth metatarsal heads) through 10 kOhm dividers to A0-A2 "
         "of the Arduino Mega; the Mega to the PC by USB. The board streams the CSV of docs/meter.md.",
-        "5. **Measure** (about 3 minutes): 5 s still at the neutral pose (the foot strapped, the motors off or slack), then "
+        "5. **Calibrate each wire** once: its counts at two known lengths (gauge blocks or a rule on the wire, near the "
+        "shortest and the longest wire) give the recording's `offset_mm` and `mm_per_count` line (the sensors' linearity, "
+        "+-0.35 % of the range, is larger than a count).",
+        "6. **Measure** (about 3 minutes): 5 s still at the neutral pose (the foot strapped, the motors off or slack), then "
         "the talocrural motion alone over the patient's range, slowly (about 10 s a way, three times), back to neutral, "
         "then the subtalar motion alone the same way. The clinician checks: the heel FSR reads contact throughout, the "
         "wires stay taut and clear, the other joint stays still (the identification takes each sweep as one axis).",
-        "6. **Identify**: `designtool meter --recording FILE --design manifest.json` reads the recording, gives the axes "
+        "7. **Identify**: `designtool meter --recording FILE --design manifest.json` reads the recording, gives the axes "
         "(and the FSR contact and load share) and `--save-axes` writes them for `designtool design --axes`.",
-        "7. **Therapy with the meter on**: the meter stays mounted; the cables are checked clear of every meter part over "
+        "8. **Therapy with the meter on**: the meter stays mounted; the cables are checked clear of every meter part over "
         "the ROM (`cable_clearance_with_meter`, enforced by the build). Unhook the wires from the markers if the "
         "session does not record.",
         "",

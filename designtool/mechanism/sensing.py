@@ -483,7 +483,7 @@ def load_sensors(path=None):
 def choose_wire_sensor(longest_wire_mm, catalogue=None, max_mass_g=MAX_WIRE_SENSOR_MASS_G):
     """(the draw-wire sensor to buy, [why each other row was passed over]) for wires up to ``longest_wire_mm``:
     the lightest complete row whose range covers the wire plus WIRE_RANGE_MARGIN_MM and that weighs at most
-    ``max_mass_g``; when none does, the first incomplete row (its figures to be confirmed, said in the reasons),
+    ``max_mass_g`` (of equal mass, the shortest range: the finest counts per mm); when none does, the first incomplete row (its figures to be confirmed, said in the reasons),
     else None."""
     cat = load_sensors() if catalogue is None else catalogue
     need = float(longest_wire_mm) + WIRE_RANGE_MARGIN_MM
@@ -501,7 +501,7 @@ def choose_wire_sensor(longest_wire_mm, catalogue=None, max_mass_g=MAX_WIRE_SENS
         else:
             ok.append(s)
     if ok:
-        return min(ok, key=lambda s: (s.mass_g, s.name)), why
+        return min(ok, key=lambda s: (s.mass_g, s.range_mm, s.name)), why
     return (open_rows[0] if open_rows else None), why
 
 

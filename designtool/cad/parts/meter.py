@@ -17,15 +17,32 @@ import numpy as np
 from .. import geometry as g
 from .. import hardware as hw
 from .. import joints as J
+from .. import sensor_drawings as SD
 from ...mechanism import sensing
 from .common import (ARC_T, CONFIGS, DOWN, FLIP_X, POST_BOSS_R, PartSpec, RING_JOINT, SPLICE_KEEP_MM, bridge_width, cut_all,
                      gap_positions, per_record, platform_ring_t, polar_angle, post_angles, post_footprint, stack, translation)
 from . import ring as _ring
 
 SENSOR_BASE_Z = -hw.PLATE_T - hw.SPLICE_BAR_T  # under the shank base and its splice bars
-MODULE_HANG_MM = hw.PLATE_T  # modules hang below the sensor base's splice-bar layer
+MODULE_HANG_MM = 2 * hw.PLATE_T  # modules hang below the sensor base's splice-bar layer and the tips of its M8 bolts
 MODULE_SPACER_MM = hw.PLATE_T + MODULE_HANG_MM  # spacer between the sensor base and a module (past its own 6 mm splice bars)
-EXIT_PLANE_Z = SENSOR_BASE_Z  # the wire exits' mouths (the sensor base's underside): z = 0 of the identification frame
+# the sensor module (docs/meter.md, "The module"): a printed holder of three draw-wire sensors standing on its floor,
+# made from the sensor's drawing (cad/sensor_drawings.py), hung on the sensor base by three M4 screws in a central column
+SENSOR = SD.WS31C
+POCKET_CLEAR_MM = 0.5  # clearance round the housing's outline, per side
+POCKET_WALL_MM = 2.0  # the pockets' walls
+MODULE_FLOOR_MM = SENSOR.nozzle_mm  # the floor the sensors stand on: the wire exit's boss runs through it
+MODULE_TOP_CLEAR_MM = 1.0  # over the housings' tops
+MODULE_DEPTH_MM = MODULE_FLOOR_MM + SENSOR.height_mm + MODULE_TOP_CLEAR_MM  # floor underside to the column's top
+COLUMN_SCREW_R = 7.0  # the three M4 screws about the module centre
+COLUMN_R = 12.0  # the central column that carries them (clear of the pockets: their inner faces at the module
+# radius - the exit's depth from the back face)
+LUG_T = 8.0  # the column's top above the nut windows (the screws' grip in the module)
+WINDOW_H = 10.0  # a nut window under the lug: washer, nut and the screw's end, open to the column's side
+NOZZLE_HOLE_D = 6.0  # the wire exit's hole in the floor (the boss's diameter is not given: assumption)
+MODULE_TOP_Z = SENSOR_BASE_Z - MODULE_SPACER_MM  # the column's top against the spacers
+EXIT_PLANE_Z = MODULE_TOP_Z - MODULE_DEPTH_MM  # the wire exits' mouths (the module floors' underside): z = 0 of the
+# identification frame
 MOUNT_R_OFFSET_MM = 9.0  # the meter's M8 mounts this far outside the robot base circle (clear of its M4 hole circle)
 MOUNT_SPACER_MM = hw.SPLICE_BAR_T  # M8 spacer between the base ring and the sensor base (the splice-bar layer)
 MOUNT_TAB_R = 11.0  # sensor base tab round an M8 mount
@@ -46,8 +63,9 @@ def mount_points(rec):
     r = rec.radii.robot_base + MOUNT_R_OFFSET_MM
     rb = rec.radii.sensor_base
     dist = lambda a, b: abs((a - b + 180.0) % 360.0 - 180.0)  # noqa: E731
-    # a mount's washer and nut keep 1 mm from a module's cup: the least angle between them about the shank axis
-    need = rec.radii.sensor_module + 5.0 + hw.MODULE_WALL + hw.M8.washer_d2 / 2 + 1.0
+    # a mount's washer and nut keep 1 mm from a module's M4 spacers (the module itself hangs under the bolts' tips,
+    # sensor_base checks it): the least angle between them about the shank axis
+    need = COLUMN_SCREW_R + hw.SPACER_OD_MM / 2 + hw.M8.washer_d2 / 2 + 1.0
     d_mod = math.degrees(math.acos(float(np.clip((r * r + rb * rb - need * need) / (2 * r * rb), -1.0, 1.0))))
     out = []
     for k, (mid, gap) in enumerate(gap_positions(ang)):
@@ -165,8 +183,8 @@ def sensor_base_shape(rec):
 
 
 def sensor_base(rec):
-    """Turmell-Meter base on the sensor base radius: three module pads (at the layout's angles) with wire
-    exits and M4 mounts, four tabs with the M8 mounts to the shank-side ring."""
+    """Turmell-Meter base on the sensor base radius: three module pads (at the layout's angles) with the modules'
+    M4 mounts, four tabs with the M8 mounts to the shank-side ring."""
     rb = rec.radii.sensor_base
     t = hw.PLATE_T
     shape = sensor_base_shape(rec)
@@ -175,10 +193,8 @@ def sensor_base(rec):
     outline = shape.outline()
     cuts, viol = [], []
     mounts = module_mount_points(rec)
-    for m, c in enumerate(centres):
-        mod = [g.hole(f"module {'ABC'[m]} wire exit {w + 1}", p, hw.WIRE_EXIT_D, keep_mm=2 * hw.MIN_WALL_MM)
-               for w, p in enumerate(_wire_exit_points(rec, m))]
-        mod += [g.hole(f"{name}", p, hw.M4.clearance_d) for name, p in mounts[3 * m:3 * m + 3]]
+    for m, c in enumerate(centres):  # the wires leave the modules' floors under it (no wire through the base)
+        mod = [g.hole(f"{name}", p, hw.M4.clearance_d) for name, p in mounts[3 * m:3 * m + 3]]
         for x in mod:
             d = np.linalg.norm(np.asarray(x.p0) - c)
             if pad_r - d - x.r < hw.MIN_WALL_MM:
@@ -201,15 +217,19 @@ def sensor_base(rec):
     top = (outline - holes - sinks, float(t - cb), float(cb))
     solid = g.stack_solid((plate, top))
     pads = [g.hole(f"module pad {'ABC'[m]}", c, 2 * pad_r) for m, c in enumerate(centres)]
-    grip = t - cb + MODULE_SPACER_MM + hw.MODULE_FLOOR
+    grip = t - cb + MODULE_SPACER_MM + LUG_T
     joints = tuple(J.joint("sensor modules to the Turmell-Meter base", name, "M4", "button", (p[0], p[1], SENSOR_BASE_Z + t - cb), DOWN,
                            ("sensor_base", "sensor_module"), grip, washer_head=False, body="shank",
                            spacers=((t - cb, t - cb + MODULE_SPACER_MM),), step=9,
                            how=f"button heads sunk flush in the base's counterbores, through a {MODULE_SPACER_MM:g} mm spacer and the "
-                               "module's floor; washer and nut inside the module")
+                               "module column's top; washer and nut in the column's window")
                    for name, p in mounts)
     joints += tuple(mount_joints(rec))
-    return PartSpec("sensor_base", "Turmell-Meter base: 3 module pads with wire exits and mounts, 4 M8 mount tabs", solid, tuple(viol),
+    for j in joints:
+        if j.size == "M8" and hw.PLATE_T + hw.M8.washer_h - j.length_mm < MODULE_TOP_Z + 1.0:
+            viol.append(f"sensor_base: {j.name}'s M8 x {j.length_mm} reaches within 1 mm of the modules' tops (z {MODULE_TOP_Z:g})")
+            break
+    return PartSpec("sensor_base", "Turmell-Meter base: 3 module pads with their mounts, 4 M8 mount tabs", solid, tuple(viol),
                     (translation(0.0, 0.0, SENSOR_BASE_Z),), split_centre=(0.0, 0.0), cuts=tuple(cuts + pads),
                     ring=(r_in, r_out), joint=RING_JOINT(rb, hw.SENSOR_RING_HALF_WIDTH, True), profile=plate, raised=(top,), splice_bar="sunk", bar_t=hw.PLATE_T,
                     joints=joints, body="shank", keepouts=tuple(mount_keepouts(rec)),
@@ -245,11 +265,11 @@ def _wire_exit_points(rec, m):
 
 def module_mount_points(rec):
     """[(name, xy)] of the three M4 mounts of each sensor module on the Turmell-Meter base (shank
-    frame): on MODULE_MOUNT_R about the module centre, 60 deg from each wire exit."""
+    frame): on COLUMN_SCREW_R about the module centre (its column), 60 deg from each wire exit."""
     out = []
     for m, c in enumerate(np.asarray(meter_layout(rec).sensor.module_centers)[:, :2]):
         for w, p in enumerate(_wire_exit_points(rec, m)):
-            out.append((f"module {'ABC'[m]} mount {w + 1}", g.polar(c, hw.MODULE_MOUNT_R, polar_angle(np.asarray(p) - c) + 60.0)))
+            out.append((f"module {'ABC'[m]} mount {w + 1}", g.polar(c, COLUMN_SCREW_R, polar_angle(np.asarray(p) - c) + 60.0)))
     return out
 
 
@@ -381,22 +401,116 @@ def _plate(outline, cuts, t):
     return plate_solid(outline, cuts, t)
 
 
+def wire_travel(rec, config="fixed"):
+    """(shortest, longest) wire length, mm, over the design's ROM (9 x 9 grid) with the meter as built."""
+    s = built_sensor(rec, config)
+    L = sensing.wire_lengths_over(s, rec.tc.twist, rec.st.twist, rec.rom_deg, 9, offset=(0.0, 0.0, EXIT_PLANE_Z))
+    return float(L.min()), float(L.max())
+
+
+@per_record
+def wire_sensor(rec):
+    """(the draw-wire sensor row chosen for the design's wires, reasons the others were passed over, (shortest,
+    longest) wire over the ROM of either ring set): :func:`designtool.mechanism.sensing.choose_wire_sensor`."""
+    lo = min(wire_travel(rec, c)[0] for c in CONFIGS)
+    hi = max(wire_travel(rec, c)[1] for c in CONFIGS)
+    part, why = sensing.choose_wire_sensor(hi)
+    return part, tuple(why), (lo, hi)
+
+
+def exit_u_mm(rec):
+    """The chosen sensor's wire exit from its housing's side (the drawing's "Dimension X" of its range)."""
+    part = wire_sensor(rec)[0]
+    rng = None if part is None or part.range_mm is None else int(round(part.range_mm))
+    return SENSOR.exit_u_mm.get(rng, max(SENSOR.exit_u_mm.values()))
+
+
+def seat(rec, k, u_mm=None):
+    """(origin, e_u, e_v) of sensor ``k`` of a module (module frame, xy; origin the housing's corner u = v = 0):
+    its wire exit on the module's exit ``k`` (the module radius, 120 k deg), its width along the tangent there
+    (the housings in a pinwheel round the column), its back face toward the centre."""
+    th = math.radians(120.0 * k)
+    e = rec.radii.sensor_module * np.array([math.cos(th), math.sin(th)])
+    eu, ev = np.array([-math.sin(th), math.cos(th)]), np.array([math.cos(th), math.sin(th)])
+    u = exit_u_mm(rec) if u_mm is None else u_mm
+    return e - u * eu - SENSOR.exit_v_mm * ev, eu, ev
+
+
+def seat_point(rec, k, u, v):
+    o, eu, ev = seat(rec, k)
+    return o + u * eu + v * ev
+
+
+def _rect(rec, k, grow):
+    o, eu, ev = seat(rec, k)
+    W, D = SENSOR.width_mm, SENSOR.depth_mm
+    pts = [o + a * eu + b * ev for a, b in ((-grow, -grow), (W + grow, -grow), (W + grow, D + grow), (-grow, D + grow))]
+    cs = m3.CrossSection([[tuple(map(float, q)) for q in pts]])
+    return cs if cs.area() > 0 else m3.CrossSection([[tuple(map(float, q)) for q in pts[::-1]]])
+
+
+def module_plan_radius(rec):
+    """The module's farthest point from its centre in plan (its pockets' walls): the one home of its size for the
+    meter's mounts (:func:`mount_points`) and the checks that read the module's plan."""
+    g_ = POCKET_CLEAR_MM + POCKET_WALL_MM
+    W, D = SENSOR.width_mm, SENSOR.depth_mm
+    return max(max(float(np.linalg.norm(seat_point(rec, k, a, b))) for a in (-g_, W + g_) for b in (-g_, D + g_))
+               for k in range(3))
+
+
+def module_screws(rec):
+    """[(k, hole k, xy)] of the sensors' M2.5 screws in a module (module frame)."""
+    return [(k, i, seat_point(rec, k, u, v)) for k in range(3) for i, (u, v) in enumerate(SENSOR.holes_uv_mm)]
+
+
+def sensor_screw(rec):
+    """(length, engagement) of the ISO 4762 M2.5 screws from under the floor into the spacer nuts' threads."""
+    return SD.engaged_screw(MODULE_FLOOR_MM, SENSOR.thread_depth_mm)
+
+
 def sensor_module(rec):
-    """Draw-wire module housing (print 3): cup with the three wire exits on the module radius."""
+    """Draw-wire sensor module (print 3), made from the sensor's drawing (:data:`SENSOR`): three pockets round
+    the housings' outlines (clearance ``POCKET_CLEAR_MM``) on a floor, each sensor standing on its wire face with
+    its wire out through the floor's exit hole (the module's wire exit, on the module radius) and held by four
+    ISO 4762 M2.5 screws from under the floor into its spacer nuts; a central column hung on the sensor base by
+    three M4 screws (nut windows under the column's top). Part frame: z = 0 the floor's underside."""
     rm = rec.radii.sensor_module
-    r_cav = rm + 5.0
-    r_out = r_cav + hw.MODULE_WALL
-    solid = g.cylinder(r_out, hw.MODULE_HEIGHT, (0, 0), 0.0, hw.SEGMENTS_LARGE) - g.cylinder(
-        r_cav, hw.MODULE_HEIGHT, (0, 0), hw.MODULE_FLOOR, hw.SEGMENTS_LARGE)
-    cuts = [g.hole(f"wire exit {w + 1}", g.polar((0, 0), rm, 120.0 * w), hw.WIRE_EXIT_D) for w in range(3)]
-    cuts += [g.hole(f"mount {w + 1}", g.polar((0, 0), hw.MODULE_MOUNT_R, 120.0 * w + 60), hw.M4.clearance_d) for w in range(3)]
-    viol = g.pair_violations("sensor_module", cuts)
-    if r_cav - rm - hw.WIRE_EXIT_D / 2 < 0:
-        viol.append("sensor_module: wire exits outside the cavity floor")
-    solid = cut_all(solid, cuts, -1, hw.MODULE_FLOOR + 2)
-    z = SENSOR_BASE_Z - MODULE_SPACER_MM  # the floor's outer face against the spacers, the cup open downward
-    pl = tuple(translation(c[0], c[1], z, polar_angle(c[:2]) + 180.0) @ FLIP_X for c in np.asarray(meter_layout(rec).sensor.module_centers))
-    return PartSpec("sensor_module", "draw-wire module housing, hung floor up under the Turmell-Meter base (print 3)", solid,
+    viol = []
+    if wire_sensor(rec)[0] is None or not wire_sensor(rec)[0].model.startswith(SENSOR.model.split("ASM ")[-1]):
+        viol.append(f"sensor_module: made for the {SENSOR.model} drawing, the chosen sensor is another")
+    pockets = [_rect(rec, k, POCKET_CLEAR_MM) for k in range(3)]
+    outer = [_rect(rec, k, POCKET_CLEAR_MM + POCKET_WALL_MM) for k in range(3)]
+    for k in range(3):
+        if (outer[k] ^ pockets[(k + 1) % 3]).area() > 1e-6 or (outer[(k + 1) % 3] ^ pockets[k]).area() > 1e-6:
+            viol.append(f"sensor_module: pockets {k + 1} and {(k + 1) % 3 + 1} closer than a wall (module radius {rm:g} mm too small)")
+        if (pockets[k] ^ m3.CrossSection.circle(COLUMN_R, hw.SEGMENTS_LARGE)).area() > 1e-6:
+            viol.append(f"sensor_module: pocket {k + 1} reaches the column")
+    column = m3.CrossSection.circle(COLUMN_R, hw.SEGMENTS_LARGE)
+    walls = m3.CrossSection.batch_boolean(outer, m3.OpType.Add) - m3.CrossSection.batch_boolean(pockets, m3.OpType.Add)
+    floor = m3.CrossSection.batch_hull(outer + [column])
+    H = MODULE_DEPTH_MM
+    solid = g.prism(floor, MODULE_FLOOR_MM) + g.prism(walls, H - MODULE_FLOOR_MM, MODULE_FLOOR_MM)
+    win_r = hw.M4.washer_d2 / 2 + hw.FIT_MM
+    z_win = H - LUG_T - WINDOW_H
+    windows = [g.stadium_2d(g.polar((0, 0), COLUMN_SCREW_R, 120.0 * w + 60.0), g.polar((0, 0), COLUMN_R + win_r + 1.0, 120.0 * w + 60.0),
+                            win_r) for w in range(3)]
+    # the column, its nut windows cut from it alone (they open between the pockets, the walls stay whole)
+    solid = solid + (g.prism(column, H - MODULE_FLOOR_MM, MODULE_FLOOR_MM)
+                     - g.prism(m3.CrossSection.batch_boolean(windows, m3.OpType.Add), WINDOW_H, z_win))
+    screw = SD.M2_5
+    cuts = [g.hole(f"wire exit {k + 1}", g.polar((0, 0), rm, 120.0 * k), NOZZLE_HOLE_D) for k in range(3)]
+    cuts += [g.hole(f"sensor {k + 1} screw {i + 1}", p, screw.clearance_d, keep_mm=1.0) for k, i, p in module_screws(rec)]
+    mounts = [g.hole(f"mount {w + 1}", g.polar((0, 0), COLUMN_SCREW_R, 120.0 * w + 60.0), hw.M4.clearance_d) for w in range(3)]
+    viol += g.pair_violations("sensor_module", cuts + mounts, min_wall=1.0)
+    L, e = sensor_screw(rec)
+    if L is None:
+        viol.append(f"sensor_module: no stock M2.5 screw engages 1.5 d to {SENSOR.thread_depth_mm:g} mm through a "
+                    f"{MODULE_FLOOR_MM:g} mm floor")
+    solid = cut_all(solid, cuts, -1.0, MODULE_FLOOR_MM + 2.0)
+    solid = cut_all(solid, mounts, -1.0, H + 2.0)
+    pl = tuple(translation(c[0], c[1], EXIT_PLANE_Z, polar_angle(c[:2]) + 180.0) for c in np.asarray(meter_layout(rec).sensor.module_centers))
+    return PartSpec("sensor_module", f"draw-wire sensor module: three {SENSOR.model} in pockets on its floor, wires out through "
+                                     "the floor, hung from the Turmell-Meter base by a central column (print 3)", solid,
                     tuple(viol), pl, quantity=3, body="shank")
 
 
