@@ -66,7 +66,6 @@ CABLE_D_MM = 1.5
 BOWDEN_HOLE_D = 5.2  # 5 mm Bowden housing
 BOWDEN_BOSS_D = 12.0
 BOWDEN_BOSS_H = 10.0
-WIRE_EXIT_D = 4.0  # draw-wire exit
 
 PLATE_T = 6.0  # rings; the Turmell-Meter's splice bars
 SPLICE_BAR_T = 8.0  # splice bars of the load-carrying rings (cad/strength.py: the bar's bending and tension at a cut)
@@ -100,10 +99,6 @@ LAP_LEN = 50.0  # heel plate front step (half thickness) that the fore plate ton
 FOOT_TRAVEL_MM = 24.0  # foot-length adjustment of the fore plate (+/- 12 mm about the patient)
 HEEL_TO_AXIS = 0.275  # heel back to the shank axis, share of the foot length (the slider bolts sit there)
 
-MODULE_WALL = 3.0
-MODULE_FLOOR = 4.0
-MODULE_HEIGHT = 30.0
-MODULE_MOUNT_R = 22.0
 
 # the screws' standards by head, and the lengths each is made in: anthropometry/fastener_lengths.csv (sourced rows,
 # docs/parts.md "Fasteners": the standard's table and range per thread)
