@@ -1,5 +1,7 @@
-"""The cheap screen of the cables against the Turmell-Meter's base for the optimiser (``batch.parts_screen``):
-the part of ``cable_clearance_with_meter`` (:mod:`designtool.cad.meter_checks`) that needs no mesh."""
+"""The cheap screen of the cables against the Turmell-Meter for the optimiser (``batch.parts_screen``): the
+part of ``cable_clearance_with_meter`` (:mod:`designtool.cad.meter_checks`) that needs no mesh -- the meter's
+base (``parts.meter.SensorBaseShape``) and its three sensor modules (``parts.meter_module.ModulePlan``, the
+outline the part is made from, placed as the layout places them)."""
 from __future__ import annotations
 
 import numpy as np
@@ -9,19 +11,43 @@ from . import hardware as hw
 from ..core import chain
 from ..mechanism import synthesis
 from .parts import meter
+from .parts import meter_module as MM
 
 
 def cable_screen(rec, n=None, clearance_mm=None):
     """The cables (1..4) whose path over the n x n ROM grid (either configuration) comes within the cable
-    radius + ``clearance_mm`` of the Turmell-Meter base's plan (``parts.meter.SensorBaseShape``: band, module
-    pads, mount tabs) in the layers it and its splice bars fill (one plate over and one under
-    ``SENSOR_BASE_Z``): the cheap, slightly conservative part of ``cable_clearance_with_meter`` for the
-    optimiser's screen (``batch.parts_screen``); no meshing, the module cups and markers are the layout's
-    own rule (``parts.meter_clearance_ok``)."""
-    n = assembly.CABLE_GRID_N if n is None else n
+    radius + ``clearance_mm`` of the Turmell-Meter: of its base's plan (``parts.meter.SensorBaseShape``:
+    band, module pads, mount tabs) in the layers it and its splice bars fill (one plate over and one under
+    ``SENSOR_BASE_Z``), or of a sensor module's plan in its layers (floor, pockets' walls and column:
+    :func:`module_screen`). No meshing; slightly conservative (the base's splice-bar layer, the column's
+    circumscribed polygon, a tilted cable's elliptic section)."""
+    return tuple(sorted(set(base_screen(rec, n, clearance_mm)) | set(module_screen(rec, n, clearance_mm))))
+
+
+def _radius(rec, clearance_mm):
     clearance_mm = assembly.CABLE_CLEARANCE_MM if clearance_mm is None else clearance_mm
     act = rec.actuation
-    rad = (hw.CABLE_D_MM if act is None or act.cable_diameter_mm is None else act.cable_diameter_mm) / 2 + clearance_mm
+    return (hw.CABLE_D_MM if act is None or act.cable_diameter_mm is None else act.cable_diameter_mm) / 2 + clearance_mm
+
+
+def module_screen(rec, n=None, clearance_mm=None):
+    """The cables (1..4) that come within the cable radius + ``clearance_mm`` of a sensor module (the exact
+    plan distance of each cable segment in a module's layer from its polygons)."""
+    n = assembly.CABLE_GRID_N if n is None else n
+    layers = meter.module_cable_layers(rec, n, _radius(rec, clearance_mm))
+    plan, rb = meter.module_plan(rec), rec.radii.sensor_base
+    lay = meter.meter_layout(rec)
+    hit = set()
+    for a, t in zip(lay.angles_deg, lay.turns_deg):
+        c = MM.clearances(plan, layers, rb, [a], [t])[0, 0]
+        hit |= {i + 1 for i in np.flatnonzero(c < 0.0)}
+    return tuple(sorted(hit))
+
+
+def base_screen(rec, n=None, clearance_mm=None):
+    """The cables (1..4) that come within the cable radius + ``clearance_mm`` of the meter base's plan."""
+    n = assembly.CABLE_GRID_N if n is None else n
+    rad = _radius(rec, clearance_mm)
     shape = meter.sensor_base_shape(rec)
     z_lo, z_hi = meter.SENSOR_BASE_Z - hw.PLATE_T - rad, meter.SENSOR_BASE_Z + hw.PLATE_T + rad
     t1, t2 = synthesis.rom_grid(rec.rom_deg, n)

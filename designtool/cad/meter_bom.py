@@ -32,12 +32,7 @@ def bom_rows(rec):
     else:
         rows.append(_row(wire, 9, f"3 per module (Turmell-Meter), range >= {need:.0f} mm (wires {lo:.0f}-{hi:.0f} mm over the ROM)"
                                   + ("; passed over: " + "; ".join(why) if why else "")))
-    L, e = M.sensor_screw(rec)
-    if L is not None:
-        rows.append({"item": f"ISO 4762 socket head cap screw M2.5 x {L}", "quantity": 4 * 9, "unit": "pcs",
-                     "note": f"4 per draw-wire sensor, from under the module's {M.MODULE_FLOOR_MM:g} mm floor into its spacer nuts "
-                             f"({M.SENSOR.thread} x {M.SENSOR.thread_depth_mm:g} deep: {e:g} mm engaged); "
-                             "ISO 4762 M2.5: dk 4.5 mm, k 2.5 mm (cad/sensor_drawings.py)"})
+    # the sensors' M2.5 screws are the module's bought parts (parts.meter.sensor_screws_bought: PartSpec.purchased)
     rows.append(_row(cat["fsr-402"], 3, "hindfoot and first / fifth metatarsal heads, in the sole plates' pockets"))
     rows.append({"item": "resistor 10 kOhm 0.25 W", "quantity": 3, "unit": "pcs", "note": "FSR voltage dividers (FSR 402 data sheet, Figure 2)"})
     rows.append(_row(cat["adc-ads1115"], 3, "9 wire potentiometers, single-ended, I2C addresses 0x48 0x49 0x4A"))

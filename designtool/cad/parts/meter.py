@@ -21,22 +21,17 @@ from .. import sensor_drawings as SD
 from ...mechanism import sensing
 from .common import (ARC_T, CONFIGS, DOWN, FLIP_X, POST_BOSS_R, PartSpec, RING_JOINT, SPLICE_KEEP_MM, bridge_width, cut_all,
                      gap_positions, per_record, platform_ring_t, polar_angle, post_angles, post_footprint, stack, translation)
+from . import meter_module as MM
 from . import ring as _ring
+from .meter_module import (COLUMN_R, COLUMN_SCREW_R, MODULE_DEPTH_MM, MODULE_FLOOR_MM, MODULE_TOP_CLEAR_MM,  # noqa: F401
+                           POCKET_CLEAR_MM, POCKET_WALL_MM, SENSOR)
 
 SENSOR_BASE_Z = -hw.PLATE_T - hw.SPLICE_BAR_T  # under the shank base and its splice bars
 MODULE_HANG_MM = 2 * hw.PLATE_T  # modules hang below the sensor base's splice-bar layer and the tips of its M8 bolts
 MODULE_SPACER_MM = hw.PLATE_T + MODULE_HANG_MM  # spacer between the sensor base and a module (past its own 6 mm splice bars)
 # the sensor module (docs/meter.md, "The module"): a printed holder of three draw-wire sensors standing on its floor,
 # made from the sensor's drawing (cad/sensor_drawings.py), hung on the sensor base by three M4 screws in a central column
-SENSOR = SD.WS31C
-POCKET_CLEAR_MM = 0.5  # clearance round the housing's outline, per side
-POCKET_WALL_MM = 2.0  # the pockets' walls
-MODULE_FLOOR_MM = SENSOR.nozzle_mm  # the floor the sensors stand on: the wire exit's boss runs through it
-MODULE_TOP_CLEAR_MM = 1.0  # over the housings' tops
-MODULE_DEPTH_MM = MODULE_FLOOR_MM + SENSOR.height_mm + MODULE_TOP_CLEAR_MM  # floor underside to the column's top
-COLUMN_SCREW_R = 7.0  # the three M4 screws about the module centre
-COLUMN_R = 12.0  # the central column that carries them (clear of the pockets: their inner faces at the module
-# radius - the exit's depth from the back face)
+# (its plan, the one home of its outline: cad/parts/meter_module.py)
 LUG_T = 8.0  # the column's top above the nut windows (the screws' grip in the module)
 WINDOW_H = 10.0  # a nut window under the lug: washer, nut and the screw's end, open to the column's side
 NOZZLE_HOLE_D = 6.0  # the wire exit's hole in the floor (the boss's diameter is not given: assumption)
@@ -124,8 +119,59 @@ def meter_layout(rec):
     identification frame, whose z = 0 is the wire exits' plane ``EXIT_PLANE_Z``)."""
     cab = [polar_angle(a.base[:2]) for a in rec.anchors]
     marker_z = stack(rec).ring_top - platform_ring_t(rec) - hw.PLATE_T - EXIT_PLANE_Z
-    return sensing.meter_layout(arc_radius(rec, "fixed"), rec.radii.sensor_base, rec.radii.sensor_module, marker_z, cab,
-                                _blocked(rec), platform_centre=tuple(float(v) for v in rec.pivot_platform[:2]))
+    # the modules' clearance from the cables themselves, for the plan of either wire exit of the drawing (the
+    # sensor's range is chosen from the wires this layout gives): the angle and turn of each module from it
+    plans = tuple(MM.ModulePlan(rec.radii.sensor_module, u) for u in sorted(set(SENSOR.exit_u_mm.values())))
+    layers = module_cable_layers(rec)
+    rb = rec.radii.sensor_base
+    lay = sensing.meter_layout(arc_radius(rec, "fixed"), rb, rec.radii.sensor_module, marker_z, cab, _blocked(rec),
+                               platform_centre=tuple(float(v) for v in rec.pivot_platform[:2]),
+                               clearance=lambda a, t: MM.clearances_fast(plans, layers, rb, a, t), turns_deg=MM.TURNS_DEG,
+                               min_clearance_mm=0.0)
+    # the chosen modules' clearance, exact (the cable segments against the plans' polygons)
+    exact = [np.min([MM.clearances(p, layers, rb, [a], [t])[0, 0] for p in plans], axis=0) for a, t in zip(lay.angles_deg, lay.turns_deg)]
+    why = []
+    for n, a, t, c in zip("ABC", lay.angles_deg, lay.turns_deg, exact):
+        what = [f"cable {i + 1} ({c[i]:+.1f} mm)" for i in range(4) if c[i] < 0]
+        what += ["the sole plates' zone (the foot over them)"] if c[SOLE_INDEX - 1] < 0 else []
+        if what:
+            why.append(f"module {n} at {a:.1f} deg, turned {t:g} deg, meets " + ", ".join(what) + " at its best place")
+    return dataclasses.replace(lay, clearance_mm=float(min(c[:4].min() for c in exact)),
+                               problems=tuple(p for p in lay.problems if "mm from cable" not in p) + tuple(why))
+
+
+@per_record
+def module_cable_layers(rec, n=None, rad=None):
+    """:class:`~designtool.cad.parts.meter_module.CableLayers` of the design's cables in the modules' layers
+    (both ring configurations, the n x n ROM grid of the build's cable check; ``rad`` the cable's radius + the
+    build's clearance unless given)."""
+    return MM.design_cable_layers(rec, n, rad, EXIT_PLANE_Z, (sole_zone(rec),))
+
+
+SOLE_INDEX = 5  # the sole plates' zone in the modules' clearance tables (after cables 1..4)
+
+
+def sole_zone(rec):
+    """(index, outline (4, 2), z_lo, z_hi, need) of the zone no module may enter (``meter_off_sole``): the sole plates'
+    footprint over the fore plate's whole travel, from their underside to ``FOOT_ZONE_MM`` over the plates."""
+    from .foot import sole_geometry, sole_origin
+    sg = sole_geometry(rec)
+    ox, oy = (float(v) for v in sole_origin(rec))
+    x1 = ox + sg.xf_lo + sg.travel + sg.Lf
+    poly = np.array([[ox, oy - sg.W / 2], [x1, oy - sg.W / 2], [x1, oy + sg.W / 2], [ox, oy + sg.W / 2]])
+    st = stack(rec)
+    return SOLE_INDEX, poly, st.sole_bot, st.pz + FOOT_ZONE_MM, 2.0
+
+
+def module_plan(rec):
+    """The :class:`~designtool.cad.parts.meter_module.ModulePlan` of the design's modules (the chosen sensor's exit)."""
+    return MM.ModulePlan(rec.radii.sensor_module, exit_u_mm(rec))
+
+
+def module_placements(rec):
+    """[(centre (2,), frame turn deg)] of the three modules (shank frame): the layout's angles and turns."""
+    lay = meter_layout(rec)
+    return [MM.placement_2d(rec.radii.sensor_base, a, t) for a, t in zip(lay.angles_deg, lay.turns_deg)]
 
 
 def meter_clearance_ok(rec):
@@ -425,37 +471,18 @@ def exit_u_mm(rec):
     return SENSOR.exit_u_mm.get(rng, max(SENSOR.exit_u_mm.values()))
 
 
-def seat(rec, k, u_mm=None):
-    """(origin, e_u, e_v) of sensor ``k`` of a module (module frame, xy; origin the housing's corner u = v = 0):
-    its wire exit on the module's exit ``k`` (the module radius, 120 k deg), its width along the tangent there
-    (the housings in a pinwheel round the column), its back face toward the centre."""
-    th = math.radians(120.0 * k)
-    e = rec.radii.sensor_module * np.array([math.cos(th), math.sin(th)])
-    eu, ev = np.array([-math.sin(th), math.cos(th)]), np.array([math.cos(th), math.sin(th)])
-    u = exit_u_mm(rec) if u_mm is None else u_mm
-    return e - u * eu - SENSOR.exit_v_mm * ev, eu, ev
+def seat(rec, k):
+    """(origin, e_u, e_v) of sensor ``k`` of a module (module frame): :meth:`ModulePlan.seat` of the design's plan."""
+    return module_plan(rec).seat(k)
 
 
 def seat_point(rec, k, u, v):
-    o, eu, ev = seat(rec, k)
-    return o + u * eu + v * ev
-
-
-def _rect(rec, k, grow):
-    o, eu, ev = seat(rec, k)
-    W, D = SENSOR.width_mm, SENSOR.depth_mm
-    pts = [o + a * eu + b * ev for a, b in ((-grow, -grow), (W + grow, -grow), (W + grow, D + grow), (-grow, D + grow))]
-    cs = m3.CrossSection([[tuple(map(float, q)) for q in pts]])
-    return cs if cs.area() > 0 else m3.CrossSection([[tuple(map(float, q)) for q in pts[::-1]]])
+    return module_plan(rec).seat_point(k, u, v)
 
 
 def module_plan_radius(rec):
-    """The module's farthest point from its centre in plan (its pockets' walls): the one home of its size for the
-    meter's mounts (:func:`mount_points`) and the checks that read the module's plan."""
-    g_ = POCKET_CLEAR_MM + POCKET_WALL_MM
-    W, D = SENSOR.width_mm, SENSOR.depth_mm
-    return max(max(float(np.linalg.norm(seat_point(rec, k, a, b))) for a in (-g_, W + g_) for b in (-g_, D + g_))
-               for k in range(3))
+    """The module's farthest point from its centre in plan (its pockets' walls)."""
+    return module_plan(rec).plan_radius()
 
 
 def module_screws(rec):
@@ -475,19 +502,19 @@ def sensor_module(rec):
     ISO 4762 M2.5 screws from under the floor into its spacer nuts; a central column hung on the sensor base by
     three M4 screws (nut windows under the column's top). Part frame: z = 0 the floor's underside."""
     rm = rec.radii.sensor_module
+    plan = module_plan(rec)
     viol = []
     if wire_sensor(rec)[0] is None or not wire_sensor(rec)[0].model.startswith(SENSOR.model.split("ASM ")[-1]):
         viol.append(f"sensor_module: made for the {SENSOR.model} drawing, the chosen sensor is another")
-    pockets = [_rect(rec, k, POCKET_CLEAR_MM) for k in range(3)]
-    outer = [_rect(rec, k, POCKET_CLEAR_MM + POCKET_WALL_MM) for k in range(3)]
+    pockets, outer = plan.pockets(), plan.outer()
     for k in range(3):
         if (outer[k] ^ pockets[(k + 1) % 3]).area() > 1e-6 or (outer[(k + 1) % 3] ^ pockets[k]).area() > 1e-6:
             viol.append(f"sensor_module: pockets {k + 1} and {(k + 1) % 3 + 1} closer than a wall (module radius {rm:g} mm too small)")
-        if (pockets[k] ^ m3.CrossSection.circle(COLUMN_R, hw.SEGMENTS_LARGE)).area() > 1e-6:
+        if (pockets[k] ^ plan.column()).area() > 1e-6:
             viol.append(f"sensor_module: pocket {k + 1} reaches the column")
-    column = m3.CrossSection.circle(COLUMN_R, hw.SEGMENTS_LARGE)
+    column = plan.column()
     walls = m3.CrossSection.batch_boolean(outer, m3.OpType.Add) - m3.CrossSection.batch_boolean(pockets, m3.OpType.Add)
-    floor = m3.CrossSection.batch_hull(outer + [column])
+    floor = plan.floor()
     H = MODULE_DEPTH_MM
     solid = g.prism(floor, MODULE_FLOOR_MM) + g.prism(walls, H - MODULE_FLOOR_MM, MODULE_FLOOR_MM)
     win_r = hw.M4.washer_d2 / 2 + hw.FIT_MM
@@ -508,10 +535,23 @@ def sensor_module(rec):
                     f"{MODULE_FLOOR_MM:g} mm floor")
     solid = cut_all(solid, cuts, -1.0, MODULE_FLOOR_MM + 2.0)
     solid = cut_all(solid, mounts, -1.0, H + 2.0)
-    pl = tuple(translation(c[0], c[1], EXIT_PLANE_Z, polar_angle(c[:2]) + 180.0) for c in np.asarray(meter_layout(rec).sensor.module_centers))
+    pl = tuple(translation(float(c[0]), float(c[1]), EXIT_PLANE_Z, turn) for c, turn in module_placements(rec))
     return PartSpec("sensor_module", f"draw-wire sensor module: three {SENSOR.model} in pockets on its floor, wires out through "
                                      "the floor, hung from the Turmell-Meter base by a central column (print 3)", solid,
-                    tuple(viol), pl, quantity=3, body="shank")
+                    tuple(viol), pl, quantity=3, body="shank", purchased=sensor_screws_bought(rec))
+
+
+def sensor_screws_bought(rec):
+    """The sensors' own bought screws of one module (``PartSpec.purchased``: outside the joint model, as the drums'):
+    four ISO 4762 M2.5 per sensor (the drawing's 4 spacer-nut threads), three sensors a module; none when no stock
+    length engages (the module's violation says so)."""
+    L, e = sensor_screw(rec)
+    if L is None:
+        return ()
+    return ((f"ISO 4762 socket head cap screw {SD.M2_5.name} x {L}", 3 * len(SENSOR.holes_uv_mm),
+             f"{len(SENSOR.holes_uv_mm)} per draw-wire sensor, from under the module's {MODULE_FLOOR_MM:g} mm floor into its "
+             f"spacer nuts ({SENSOR.thread} x {SENSOR.thread_depth_mm:g} deep: {e:g} mm engaged); ISO 4762 M2.5: dk "
+             f"{SD.M2_5.head_d:g} mm, k {SD.M2_5.head_h:g} mm (cad/sensor_drawings.py)"),)
 
 
 def built_sensor(rec, config="fixed"):

@@ -1,0 +1,332 @@
+"""The Turmell-Meter's sensor module in plan (issue 28; docs/meter.md, "The module" and "The layout"): the one
+home of its outline, made from the bought sensor's drawing (:mod:`designtool.cad.sensor_drawings`). The same
+figures build the printed part (``parts.meter.sensor_module``), choose the meter's layout from the cable
+geometry (``parts.meter.meter_layout``: the module angles and turns that keep the cables farthest from it) and
+feed the optimiser's cable screen (``cad.cable_screen``).
+
+Module frame: the module centre at the origin, exit k on the module radius at 120 k deg, z = 0 the floor's
+underside (the wire exits' plane). A module at angle ``a`` about the shank axis with turn ``s`` stands with its
+centre at the sensor base radius on that angle, its frame turned by a + 180 + s (exit 1 toward the shank axis at
+s = 0)."""
+from __future__ import annotations
+
+import dataclasses
+import functools
+import math
+
+import manifold3d as m3
+import numpy as np
+
+from .. import hardware as hw
+from .. import sensor_drawings as SD
+
+SENSOR = SD.WS31C
+POCKET_CLEAR_MM = 0.5  # clearance round the housing's outline, per side
+POCKET_WALL_MM = 2.0  # the pockets' walls
+MODULE_FLOOR_MM = SENSOR.nozzle_mm  # the floor the sensors stand on: the wire exit's boss runs through it
+MODULE_TOP_CLEAR_MM = 1.0  # over the housings' tops
+MODULE_DEPTH_MM = MODULE_FLOOR_MM + SENSOR.height_mm + MODULE_TOP_CLEAR_MM  # floor underside to the column's top
+COLUMN_SCREW_R = 7.0  # the three M4 screws about the module centre
+COLUMN_R = 12.0  # the central column that carries them (clear of the pockets: their inner faces at the module
+# radius - the exit's depth from the back face)
+TURNS_DEG = tuple(float(s) for s in np.arange(0.0, 120.0, 5.0))  # the module turns the layout tries (3-fold: 0..120)
+
+
+@dataclasses.dataclass(frozen=True)
+class ModulePlan:
+    """A sensor module's plan (module frame) for a module radius and the chosen sensor's wire exit ``exit_u_mm``
+    (the drawing's "Dimension X" of its range)."""
+
+    module_radius_mm: float
+    exit_u_mm: float
+
+    def seat(self, k):
+        """(origin, e_u, e_v) of sensor ``k`` (origin the housing's corner u = v = 0): its wire exit on exit ``k``,
+        its width along the tangent there (the housings in a pinwheel round the column), its back face inward."""
+        th = math.radians(120.0 * k)
+        e = self.module_radius_mm * np.array([math.cos(th), math.sin(th)])
+        eu, ev = np.array([-math.sin(th), math.cos(th)]), np.array([math.cos(th), math.sin(th)])
+        return e - self.exit_u_mm * eu - SENSOR.exit_v_mm * ev, eu, ev
+
+    def seat_point(self, k, u, v):
+        o, eu, ev = self.seat(k)
+        return o + u * eu + v * ev
+
+    def rect(self, k, grow):
+        """(4, 2) corners (counter-clockwise) of sensor ``k``'s housing outline grown by ``grow`` per side."""
+        o, eu, ev = self.seat(k)
+        W, D = SENSOR.width_mm, SENSOR.depth_mm
+        pts = np.array([o + a * eu + b * ev for a, b in ((-grow, -grow), (W + grow, -grow), (W + grow, D + grow), (-grow, D + grow))])
+        return pts if _area(pts) > 0 else pts[::-1]
+
+    def pockets(self):
+        return [_cs(self.rect(k, POCKET_CLEAR_MM)) for k in range(3)]
+
+    def outer(self):
+        return [_cs(self.rect(k, POCKET_CLEAR_MM + POCKET_WALL_MM)) for k in range(3)]
+
+    def column(self):
+        return m3.CrossSection.circle(COLUMN_R, hw.SEGMENTS_LARGE)
+
+    def floor(self):
+        """The floor's outline: the hull of the pockets' walls and the column."""
+        return m3.CrossSection.batch_hull(self.outer() + [self.column()])
+
+    @functools.cached_property
+    def layers(self):
+        """((z0, z1, (polygon, ...)), ...) of the module's solid in plan, each polygon convex (n, 2): the floor
+        (its hull) from z = 0 to the floor's top, then the pockets' walls (each pocket's outer outline: the
+        housing fills the pocket) and the column to the module's top: the part's own outlines (the column's
+        circumscribed)."""
+        floor = tuple(np.asarray(p, float) for p in self.floor().to_polygons())
+        walls = tuple(self.rect(k, POCKET_CLEAR_MM + POCKET_WALL_MM) for k in range(3))
+        n = 16  # the column (the part's 128-gon) as the 16-gon round it: never closer to a cable than the part
+        a = np.radians(np.arange(n) * 360.0 / n)
+        column = (COLUMN_R / math.cos(math.pi / n) * np.stack([np.cos(a), np.sin(a)], -1),)
+        return ((0.0, MODULE_FLOOR_MM, floor), (MODULE_FLOOR_MM, MODULE_DEPTH_MM, walls + column))
+
+    def plan_radius(self):
+        """The module's farthest point from its centre in plan (its pockets' walls)."""
+        return max(float(np.linalg.norm(p, axis=1).max()) for _, _, polys in self.layers for p in polys)
+
+
+def _area(pts):
+    x, y = pts[:, 0], pts[:, 1]
+    return 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
+
+
+def _cs(pts):
+    return m3.CrossSection([[tuple(map(float, q)) for q in pts]])
+
+
+def placement_2d(base_radius_mm, angle_deg, turn_deg):
+    """(centre (2,), frame turn deg) of a module at ``angle_deg`` about the shank axis with turn ``turn_deg``."""
+    a = math.radians(angle_deg)
+    return np.array([base_radius_mm * math.cos(a), base_radius_mm * math.sin(a)]), angle_deg + 180.0 + turn_deg
+
+
+def to_module_frame(xy, centre, turn_deg):
+    """Points ``xy`` (..., 2) of the shank frame in a module's frame (centre, turn of :func:`placement_2d`)."""
+    c, s = math.cos(math.radians(turn_deg)), math.sin(math.radians(turn_deg))
+    d = np.asarray(xy, float) - centre
+    return np.stack([c * d[..., 0] + s * d[..., 1], -s * d[..., 0] + c * d[..., 1]], -1)
+
+
+def _cross(a, b):
+    return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+
+
+def _point_segment(X, A, B):
+    d = B - A
+    t = np.clip(np.sum((X - A) * d, -1) / np.maximum(np.sum(d * d, -1), 1e-12), 0.0, 1.0)
+    return np.linalg.norm(X - A - t[..., None] * d, axis=-1)
+
+
+def segment_distance(P, Q, V):
+    """(...) distance (mm) in plan from the segments P-Q (..., 2) to the convex polygon V (m, 2); 0 where they
+    meet (a segment end inside, or a crossing of an edge)."""
+    E0, E1 = V, np.roll(V, -1, 0)
+    Pe, Qe = np.asarray(P, float)[..., None, :], np.asarray(Q, float)[..., None, :]
+    d = np.minimum(_point_segment(Pe, E0, E1).min(-1), _point_segment(Qe, E0, E1).min(-1))
+    d = np.minimum(d, _point_segment(V, Pe, Qe).min(-1))
+    c = _cross(E1 - E0, Pe - E0)
+    inside = (c >= 0).all(-1) | (c <= 0).all(-1)
+    o1, o2 = _cross(Qe - Pe, E0 - Pe), _cross(Qe - Pe, E1 - Pe)
+    o3, o4 = c, _cross(E1 - E0, Qe - E0)
+    crossing = ((o1 * o2 <= 0) & (o3 * o4 <= 0)).any(-1)
+    return np.where(inside | crossing, 0.0, d)
+
+
+def point_distance(X, V):
+    """(...) distance (mm) in plan from points X (..., 2) to the convex polygon V (m, 2); 0 inside."""
+    X = np.asarray(X, float)
+    x, y = X[..., 0], X[..., 1]
+    d = np.full(x.shape, np.inf)
+    pos, neg = np.ones(x.shape, bool), np.ones(x.shape, bool)
+    for (ax, ay), (bx, by) in zip(V, np.roll(V, -1, 0)):  # edge by edge: the points' arrays stay small
+        ex, ey = bx - ax, by - ay
+        px, py = x - ax, y - ay
+        c = ex * py - ey * px
+        pos &= c >= 0
+        neg &= c <= 0
+        t = np.clip((px * ex + py * ey) / max(ex * ex + ey * ey, 1e-12), 0.0, 1.0)
+        d = np.minimum(d, np.hypot(px - t * ex, py - t * ey))
+    return np.where(pos | neg, 0.0, d)
+
+
+def cable_bands(base, tips, z_lo, z_hi):
+    """(P, Q, inside) of the straight cables from ``base`` (3,) to ``tips`` (..., 3) between the heights ``z_lo``
+    and ``z_hi``: the plan (..., 2) of each cable's part in that layer, and whether it reaches the layer."""
+    base, tips = np.asarray(base, float), np.asarray(tips, float)
+    dz = tips[..., 2] - base[2]
+    dz = np.where(np.abs(dz) < 1e-9, 1e-9, dz)
+    ua, ub = ((z - base[2]) / dz for z in (z_lo, z_hi))
+    u0, u1 = np.minimum(ua, ub), np.maximum(ua, ub)
+    inside = (u1 >= 0.0) & (u0 <= 1.0)
+    u0, u1 = np.clip(u0, 0.0, 1.0), np.clip(u1, 0.0, 1.0)
+    return base[:2] + u0[..., None] * (tips[..., :2] - base[:2]), base[:2] + u1[..., None] * (tips[..., :2] - base[:2]), inside
+
+
+@dataclasses.dataclass(frozen=True)
+class CableLayers:
+    """The cables over a ROM grid (both ring configurations) cut by the module's layers (shank frame, plan):
+    per layer the segments (P, Q), each one's cable (1..4) and the plan distance it needs from the module
+    (the cable's radius + clearance over the cosine of its tilt: a tilted tube's section is an ellipse); and
+    for the layout's search, the boundary of each cable's swept region in the layer (the hull of its
+    segments) sampled every ``SAMPLE_MM`` at most, with the largest need of that cable."""
+
+    segments: tuple  # ((P (N, 2), Q (N, 2), cable (N,), need_mm (N,)), ...) one per ModulePlan layer
+    samples: tuple  # ((points (M, 2), cable (M,), need_mm (M,)), ...) one per layer
+
+
+SAMPLE_MM = 1.0
+
+
+def design_cable_layers(rec, n, rad, exit_z, obstacles=()):
+    """:func:`cable_layers` of a design's cables (the anchors of both ring configurations, ``cad.assembly``'s
+    cable ends) over the n x n ROM grid (default: the build's cable check's), reach ``rad`` (default: the
+    cable's radius + the build's clearance), the wire exits' plane at ``exit_z``."""
+    from ...core import chain
+    from ...mechanism import synthesis
+    from .. import assembly as A
+
+    n = A.CABLE_GRID_N if n is None else n
+    if rad is None:
+        act = rec.actuation
+        rad = (hw.CABLE_D_MM if act is None or act.cable_diameter_mm is None else act.cable_diameter_mm) / 2 + A.CABLE_CLEARANCE_MM
+    t1, t2 = synthesis.rom_grid(rec.rom_deg, n)
+    Ts = chain.transforms(rec.tc.twist, rec.st.twist, t1, t2).reshape(-1, 4, 4)
+    ends, tips = [], []
+    for config in A.CONFIGS:
+        base, plat = A.cable_ends(rec, config)
+        for i in range(len(base)):
+            ends.append((i + 1, base[i]))
+            tips.append(np.einsum("kij,j->ki", Ts[:, :3, :3], plat[i]) + Ts[:, :3, 3])
+    return cable_layers(ModulePlan(rec.radii.sensor_module, 0.0), ends, tips, exit_z, rad, obstacles)
+
+
+def cable_layers(plan, base_ends, tips, exit_z, rad, obstacles=()):
+    """:class:`CableLayers` of ``plan``'s layers with the wire exits' plane at ``exit_z`` (shank frame):
+    ``base_ends`` [(cable, (3,))], ``tips`` [(poses, 3)] the cables' platform ends over the grid; a layer
+    reaches ``rad`` past its faces (the tube's end caps). ``obstacles`` [(index, polygon (m, 2), z_lo, z_hi,
+    need_mm)]: other keep-outs (the sole plates' zone), their outline's edges counted as segments of the
+    layers they reach, under their own index (after the cables')."""
+    from scipy.spatial import ConvexHull, QhullError
+
+    segs, samples = [], []
+    for z0, z1, _ in plan.layers:
+        P, Q, C, N, S, SC, SN = [], [], [], [], [], [], []
+        for (cable, b), t in zip(base_ends, tips):
+            p, q, ok = cable_bands(b, t, exit_z + z0 - rad, exit_z + z1 + rad)
+            if not ok.any():
+                continue
+            d = t - np.asarray(b, float)
+            cos = np.abs(d[:, 2]) / np.maximum(np.linalg.norm(d, axis=1), 1e-12)
+            need = rad / np.maximum(cos[ok], 0.2)
+            P.append(p[ok]), Q.append(q[ok]), C.append(np.full(int(ok.sum()), cable)), N.append(need)
+            pts = np.vstack([p[ok], q[ok]])
+            try:
+                ring = pts[ConvexHull(pts).vertices]
+            except (QhullError, ValueError):  # a flat sweep: its segments themselves
+                ring = pts
+            a, b_ = ring, np.roll(ring, -1, 0)
+            for u, v in zip(a, b_):
+                k = max(1, int(math.ceil(float(np.linalg.norm(v - u)) / SAMPLE_MM)))
+                S.append(u + np.linspace(0.0, 1.0, k, endpoint=False)[:, None] * (v - u))
+                SC.append(np.full(k, cable)), SN.append(np.full(k, float(need.max())))
+        for idx, poly, zl, zh, need in obstacles:
+            if zh < exit_z + z0 or zl > exit_z + z1:
+                continue
+            poly = np.asarray(poly, float)
+            P.append(poly), Q.append(np.roll(poly, -1, 0)), C.append(np.full(len(poly), idx)), N.append(np.full(len(poly), need))
+            for u, v in zip(poly, np.roll(poly, -1, 0)):
+                k = max(1, int(math.ceil(float(np.linalg.norm(v - u)) / SAMPLE_MM)))
+                S.append(u + np.linspace(0.0, 1.0, k, endpoint=False)[:, None] * (v - u))
+                SC.append(np.full(k, idx)), SN.append(np.full(k, need))
+        empty = np.zeros((0, 2))
+        segs.append((np.vstack(P) if P else empty, np.vstack(Q) if Q else empty, np.concatenate(C) if C else np.zeros(0, int),
+                     np.concatenate(N) if N else np.zeros(0)))
+        samples.append((np.vstack(S) if S else empty, np.concatenate(SC) if SC else np.zeros(0, int),
+                        np.concatenate(SN) if SN else np.zeros(0)))
+    return CableLayers(tuple(segs), tuple(samples))
+
+
+CLEARANCE_CAP_MM = 20.0  # the layout's clearance is counted up to this (farther is as good)
+
+
+def clearances(plan, layers, base_radius_mm, angles_deg, turns_deg, cables=5):
+    """(turns, angles, cables) least plan clearance (mm, capped at ``CLEARANCE_CAP_MM``; < 0: the cable meets
+    the module) of each cable from a module at each angle and turn: the exact distance from each cable
+    segment to the layer's convex polygons less the distance it needs."""
+    angles, turns = np.asarray(angles_deg, float), np.asarray(turns_deg, float)
+    out = np.full((len(turns), len(angles), cables), CLEARANCE_CAP_MM)
+    reach = plan.plan_radius() + CLEARANCE_CAP_MM
+    C = base_radius_mm * np.stack([np.cos(np.radians(angles)), np.sin(np.radians(angles))], -1)
+    for (_, _, polys), (P, Q, cab, need) in zip(plan.layers, layers.segments):
+        if not len(P):
+            continue
+        near = _point_segment(C[:, None], P[None], Q[None]) < reach + need[None]  # (angles, N)
+        ai, si = np.nonzero(near)
+        if not len(ai):
+            continue
+        th = np.radians(angles[ai][None] + 180.0 + turns[:, None])  # (turns, K)
+        c, s = np.cos(th)[..., None], np.sin(th)[..., None]
+
+        def frame(X):
+            d = X[si][None] - C[ai][None]
+            return np.concatenate([c * d[..., :1] + s * d[..., 1:], -s * d[..., :1] + c * d[..., 1:]], -1)
+        Pm, Qm = frame(P), frame(Q)
+        d = np.min([segment_distance(Pm, Qm, V) for V in polys], axis=0) - need[si][None]  # (turns, K)
+        for t in range(len(turns)):
+            np.minimum.at(out[t], (ai, cab[si] - 1), d[t])
+    return out
+
+
+FIELD_RHO_MM, FIELD_PSI_DEG = 0.5, 0.5  # the polar distance field's cells
+
+
+@functools.lru_cache(maxsize=8)
+def polar_field(plans):
+    """((n_rho, n_psi + 1) per layer): the least distance (mm, 0 inside) of the point at polar (rho, psi)
+    of the module frame from any of ``plans``' polygons of that layer, on cells of ``FIELD_RHO_MM`` x
+    ``FIELD_PSI_DEG`` out to the plan radius + ``CLEARANCE_CAP_MM`` (the last column repeats the first)."""
+    rmax = max(p.plan_radius() for p in plans) + CLEARANCE_CAP_MM
+    rho = np.arange(0.0, rmax + FIELD_RHO_MM, FIELD_RHO_MM)
+    psi = np.radians(np.arange(0.0, 360.0 + FIELD_PSI_DEG / 2, FIELD_PSI_DEG))
+    X = np.stack([rho[:, None] * np.cos(psi)[None], rho[:, None] * np.sin(psi)[None]], -1).reshape(-1, 2)
+    out = []
+    for k in range(len(plans[0].layers)):
+        f = np.full(len(X), np.inf)
+        for p in plans:
+            for V in p.layers[k][2]:
+                f = np.minimum(f, point_distance(X, V))
+        out.append(f.reshape(len(rho), len(psi)))
+    return tuple(out)
+
+
+def clearances_fast(plans, layers, base_radius_mm, angles_deg, turns_deg, cables=5):
+    """:func:`clearances` for the layout's search, over every plan of ``plans`` (a tuple): the sampled
+    boundaries of the cables' sweeps looked up (bilinear) in :func:`polar_field`. Within about 1 mm of
+    the exact (the field's cells, the samples' spacing): the chosen layout is checked with the exact."""
+    from scipy.ndimage import map_coordinates
+
+    angles, turns = np.asarray(angles_deg, float), np.asarray(turns_deg, float)
+    out = np.full((len(turns), len(angles), cables), CLEARANCE_CAP_MM)
+    fields = polar_field(tuple(plans))
+    for field, (X, cab, need) in zip(fields, layers.samples):
+        if not len(X):
+            continue
+        rmax = (field.shape[0] - 1) * FIELD_RHO_MM
+        a = np.radians(angles)
+        C = base_radius_mm * np.stack([np.cos(a), np.sin(a)], -1)
+        d = X[None] - C[:, None]  # (angles, M, 2)
+        rho = np.hypot(d[..., 0], d[..., 1])
+        ai, si = np.nonzero(rho < rmax)
+        if not len(ai):
+            continue
+        psi0 = np.degrees(np.arctan2(d[ai, si, 1], d[ai, si, 0])) - angles[ai] - 180.0  # module frame before the turn
+        for t, turn in enumerate(turns):
+            psi = (psi0 - turn) % 360.0
+            v = map_coordinates(field, [rho[ai, si] / FIELD_RHO_MM, psi / FIELD_PSI_DEG], order=1, mode="nearest") - need[si]
+            np.minimum.at(out[t], (ai, cab[si] - 1), v)
+    return out
