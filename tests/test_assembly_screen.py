@@ -135,3 +135,79 @@ def test_meter_cable_screen_misses_no_cable_the_meter_base_meets():
     met = truth(cand)
     assert met, "the candidate's cables should meet the meter's base (else this test shows nothing)"
     assert met <= set(CS.cable_screen(cand)), (met, CS.cable_screen(cand))
+
+
+def _tube_hits(rec, meshes, n=5):
+    """{cable} whose tube (radius + the build's 2 mm clearance) over the n x n ROM grid (PoE by modern_robotics)
+    has a point inside one of ``meshes`` (trimesh)."""
+    import modern_robotics as mr
+
+    from designtool.cad import hardware as hw
+
+    r = (rec.actuation.cable_diameter_mm or hw.CABLE_D_MM) / 2 + A.CABLE_CLEARANCE_MM
+    tw = lambda ax: np.concatenate([ax.omega, ax.nu])  # noqa: E731
+    hit = set()
+    for config in A.CONFIGS:
+        base, plat = A.cable_ends(rec, config)
+        for a1 in np.radians(np.linspace(*rec.rom_deg["talocrural"], n)):
+            for a2 in np.radians(np.linspace(*rec.rom_deg["subtalar"], n)):
+                T = mr.MatrixExp6(mr.VecTose3(tw(rec.tc) * a1)) @ mr.MatrixExp6(mr.VecTose3(tw(rec.st) * a2))
+                for i in range(4):
+                    if i + 1 in hit:
+                        continue
+                    a, b = base[i], T[:3, :3] @ plat[i] + T[:3, 3]
+                    d = (b - a) / np.linalg.norm(b - a)
+                    e1 = np.cross(d, [1.0, 0.0, 0.0])
+                    e1 /= np.linalg.norm(e1)
+                    e2 = np.cross(d, e1)
+                    axis = a + np.linspace(0.0, 1.0, 300)[:, None] * (b - a)
+                    pts = np.vstack([axis] + [axis + r * (math.cos(t) * e1 + math.sin(t) * e2)
+                                              for t in np.linspace(0, 2 * math.pi, 16, endpoint=False)])
+                    for mesh in meshes:
+                        lo, hi = mesh.bounds
+                        near = pts[np.all((pts >= lo - 0.1) & (pts <= hi + 0.1), axis=1)]
+                        if len(near) and mesh.contains(near).any():
+                            hit.add(i + 1)
+                            break
+    return hit
+
+
+def test_meter_module_screen_misses_no_cable_a_module_meets():
+    """The sensor modules' part of the cable screen (``parts.meter_module.clearances``, the exact plan distance
+    of the cable segments from the module's outline) against the module's own mesh placed about the shank
+    axis (centre on the sensor base radius at angle a, turned by a + 180 + turn): every cable whose tube meets a
+    module (trimesh) is one the screen blames, at the paper's layout (A 180, B -60, C 60 deg, not turned: the
+    cables meet it, else this shows nothing) and at the layout the meter chose from the cables (1400 mm
+    patient: nothing meets it, the screen blames nothing)."""
+    from designtool.cad import cable_screen as CS
+    from designtool.cad.parts import meter as M
+    from designtool.cad.parts import meter_module as MM
+    from designtool.design import build_design
+    from designtool.io.manifest import record_of
+    from designtool.patient.ankle import PatientSpec
+
+    rec = record_of(build_design(PatientSpec(height_mm=1400.0)))
+    m = M.sensor_module(rec).solid.to_mesh()
+    mesh = trimesh.Trimesh(np.asarray(m.vert_properties[:, :3], float), np.asarray(m.tri_verts, np.int64))
+    rb = rec.radii.sensor_base
+    layers, plan = M.module_cable_layers(rec), M.module_plan(rec)
+
+    def placed(a, t):
+        c, s = math.cos(math.radians(a + 180.0 + t)), math.sin(math.radians(a + 180.0 + t))
+        T = np.array([[c, -s, 0, rb * math.cos(math.radians(a))], [s, c, 0, rb * math.sin(math.radians(a))],
+                      [0, 0, 1, M.EXIT_PLANE_Z], [0, 0, 0, 1.0]])
+        return mesh.copy().apply_transform(T)
+
+    def screen(a, t):
+        return {i + 1 for i in np.flatnonzero(MM.clearances(plan, layers, rb, [a], [t])[0, 0, :4] < 0)}
+
+    paper = [(180.0, 0.0), (-60.0, 0.0), (60.0, 0.0)]
+    for a, t in paper:
+        met = _tube_hits(rec, [placed(a, t)])
+        assert met <= screen(a, t), (a, t, met, screen(a, t))
+    assert _tube_hits(rec, [placed(a, t) for a, t in paper]), "the paper's layout should meet a cable"
+    lay = M.meter_layout(rec)
+    assert not lay.problems and any(t != 0.0 for t in lay.turns_deg)
+    chosen = list(zip(lay.angles_deg, lay.turns_deg))
+    assert _tube_hits(rec, [placed(a, t) for a, t in chosen]) == set()
+    assert CS.module_screen(rec) == () and all(not screen(a, t) for a, t in chosen)
