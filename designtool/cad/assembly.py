@@ -33,13 +33,12 @@ from . import hardware as hw
 from . import joints as J
 from . import probe
 from .parts import translation
+from .parts.common import CABLE_CLEARANCE_MM, CABLE_GRID_N, cable_ends  # noqa: F401  (their home: the meter's layout reads them too)
 
 OVERLAP_MM3 = 0.1  # two solids may share less than this (coincident faces, round-off)
 SEAT_SHARE = 0.40  # a head / washer / nut bears on at least this share of its annulus (a slot under it takes the rest)
 SLAB_MM = 0.2  # thickness of the contact slabs
 SPLICE_CONTACT_MM2 = 50.0  # a splice bar bears on each of its two segments over at least this area
-CABLE_CLEARANCE_MM = 2.0  # a cable keeps this far from every part and screw but its own post and guide
-CABLE_GRID_N = 5  # ROM grid of the cable-path check (n x n poses)
 
 
 CONFIGS = ("fixed", "reconfigurable")
@@ -396,21 +395,6 @@ def check_assembly(parts_built, configs=CONFIGS, solids=None):
 
 # -- cable paths -------------------------------------------------------------------------------
 from .meter_checks import METER_NAMES as METER_PARTS, meter_checks  # the Turmell-Meter's parts and screws (issue 28)
-
-
-def cable_ends(rec, config):
-    """(4, 3) base and platform anchor points (shank frame, neutral pose) of one configuration: the
-    design's, or on a reconfigurable ring the holes the posts and eyelets stand on."""
-    from . import parts as P
-
-    base = np.array([a.base for a in rec.anchors], float)
-    plat = np.array([a.platform for a in rec.anchors], float)
-    if config == "reconfigurable":
-        for ring, pts, r, piv in (("platform", plat, rec.radii.robot_platform, rec.pivot_platform),
-                                  ("base", base, rec.radii.robot_base, rec.pivot_base)):
-            for i, ang in enumerate(P.post_angles(rec, config, ring)):
-                pts[i, :2] = np.asarray(piv[:2], float) + [r * math.cos(math.radians(ang)), r * math.sin(math.radians(ang))]
-    return base, plat
 
 
 def _own(item, cable, config):

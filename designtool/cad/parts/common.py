@@ -288,3 +288,20 @@ def RING_JOINT(r, half_width, pocket=False):
     walls they need to the edges and to each other."""
     d = (half_width - 1.0) / 2 if pocket else half_width / 2
     return ((r - d, hw.SPLICE_GAPS_MM[0]), (r + d, hw.SPLICE_GAPS_MM[0]))
+
+
+CABLE_CLEARANCE_MM = 2.0  # a cable keeps this far from every part and screw but its own post and guide
+CABLE_GRID_N = 5  # ROM grid of the cable-path check (n x n poses; cad.assembly.cable_paths)
+
+
+def cable_ends(rec, config):
+    """(4, 3) base and platform anchor points (shank frame, neutral pose) of one configuration: the
+    design's, or on a reconfigurable ring the holes the posts and eyelets stand on."""
+    base = np.array([a.base for a in rec.anchors], float)
+    plat = np.array([a.platform for a in rec.anchors], float)
+    if config == "reconfigurable":
+        for ring, pts, r, piv in (("platform", plat, rec.radii.robot_platform, rec.pivot_platform),
+                                  ("base", base, rec.radii.robot_base, rec.pivot_base)):
+            for i, ang in enumerate(post_angles(rec, config, ring)):
+                pts[i, :2] = np.asarray(piv[:2], float) + [r * math.cos(math.radians(ang)), r * math.sin(math.radians(ang))]
+    return base, plat

@@ -19,7 +19,7 @@ from .. import hardware as hw
 from .. import joints as J
 from .. import sensor_drawings as SD
 from ...mechanism import sensing
-from .common import (ARC_T, CONFIGS, DOWN, FLIP_X, POST_BOSS_R, PartSpec, RING_JOINT, SPLICE_KEEP_MM, bridge_width, cut_all,
+from .common import (ARC_T, CONFIGS, DOWN, PartSpec, RING_JOINT, SPLICE_KEEP_MM, cut_all,
                      gap_positions, per_record, platform_ring_t, polar_angle, post_angles, post_footprint, stack, translation)
 from . import meter_module as MM
 from . import ring as _ring
@@ -490,9 +490,7 @@ def module_screws(rec):
     return [(k, i, seat_point(rec, k, u, v)) for k in range(3) for i, (u, v) in enumerate(SENSOR.holes_uv_mm)]
 
 
-def sensor_screw(rec):
-    """(length, engagement) of the ISO 4762 M2.5 screws from under the floor into the spacer nuts' threads."""
-    return SD.engaged_screw(MODULE_FLOOR_MM, SENSOR.thread_depth_mm)
+sensor_screw, sensor_screws_bought = MM.sensor_screw, MM.sensor_screws_bought
 
 
 def sensor_module(rec):
@@ -539,19 +537,6 @@ def sensor_module(rec):
     return PartSpec("sensor_module", f"draw-wire sensor module: three {SENSOR.model} in pockets on its floor, wires out through "
                                      "the floor, hung from the Turmell-Meter base by a central column (print 3)", solid,
                     tuple(viol), pl, quantity=3, body="shank", purchased=sensor_screws_bought(rec))
-
-
-def sensor_screws_bought(rec):
-    """The sensors' own bought screws of one module (``PartSpec.purchased``: outside the joint model, as the drums'):
-    four ISO 4762 M2.5 per sensor (the drawing's 4 spacer-nut threads), three sensors a module; none when no stock
-    length engages (the module's violation says so)."""
-    L, e = sensor_screw(rec)
-    if L is None:
-        return ()
-    return ((f"ISO 4762 socket head cap screw {SD.M2_5.name} x {L}", 3 * len(SENSOR.holes_uv_mm),
-             f"{len(SENSOR.holes_uv_mm)} per draw-wire sensor, from under the module's {MODULE_FLOOR_MM:g} mm floor into its "
-             f"spacer nuts ({SENSOR.thread} x {SENSOR.thread_depth_mm:g} deep: {e:g} mm engaged); ISO 4762 M2.5: dk "
-             f"{SD.M2_5.head_d:g} mm, k {SD.M2_5.head_h:g} mm (cad/sensor_drawings.py)"),)
 
 
 def built_sensor(rec, config="fixed"):

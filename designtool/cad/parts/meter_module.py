@@ -90,6 +90,24 @@ class ModulePlan:
         return max(float(np.linalg.norm(p, axis=1).max()) for _, _, polys in self.layers for p in polys)
 
 
+def sensor_screw(rec=None):
+    """(length, engagement) of the ISO 4762 M2.5 screws from under the floor into the spacer nuts' threads."""
+    return SD.engaged_screw(MODULE_FLOOR_MM, SENSOR.thread_depth_mm)
+
+
+def sensor_screws_bought(rec):
+    """The sensors' own bought screws of one module (``PartSpec.purchased``: outside the joint model, as the drums'):
+    four ISO 4762 M2.5 per sensor (the drawing's 4 spacer-nut threads), three sensors a module; none when no stock
+    length engages (the module's violation says so)."""
+    L, e = sensor_screw(rec)
+    if L is None:
+        return ()
+    return ((f"ISO 4762 socket head cap screw {SD.M2_5.name} x {L}", 3 * len(SENSOR.holes_uv_mm),
+             f"{len(SENSOR.holes_uv_mm)} per draw-wire sensor, from under the module's {MODULE_FLOOR_MM:g} mm floor into its "
+             f"spacer nuts ({SENSOR.thread} x {SENSOR.thread_depth_mm:g} deep: {e:g} mm engaged); ISO 4762 M2.5: dk "
+             f"{SD.M2_5.head_d:g} mm, k {SD.M2_5.head_h:g} mm (cad/sensor_drawings.py)"),)
+
+
 def _area(pts):
     x, y = pts[:, 0], pts[:, 1]
     return 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
@@ -188,17 +206,17 @@ def design_cable_layers(rec, n, rad, exit_z, obstacles=()):
     cable's radius + the build's clearance), the wire exits' plane at ``exit_z``."""
     from ...core import chain
     from ...mechanism import synthesis
-    from .. import assembly as A
+    from .common import CABLE_CLEARANCE_MM, CABLE_GRID_N, CONFIGS, cable_ends
 
-    n = A.CABLE_GRID_N if n is None else n
+    n = CABLE_GRID_N if n is None else n
     if rad is None:
         act = rec.actuation
-        rad = (hw.CABLE_D_MM if act is None or act.cable_diameter_mm is None else act.cable_diameter_mm) / 2 + A.CABLE_CLEARANCE_MM
+        rad = (hw.CABLE_D_MM if act is None or act.cable_diameter_mm is None else act.cable_diameter_mm) / 2 + CABLE_CLEARANCE_MM
     t1, t2 = synthesis.rom_grid(rec.rom_deg, n)
     Ts = chain.transforms(rec.tc.twist, rec.st.twist, t1, t2).reshape(-1, 4, 4)
     ends, tips = [], []
-    for config in A.CONFIGS:
-        base, plat = A.cable_ends(rec, config)
+    for config in CONFIGS:
+        base, plat = cable_ends(rec, config)
         for i in range(len(base)):
             ends.append((i + 1, base[i]))
             tips.append(np.einsum("kij,j->ki", Ts[:, :3, :3], plat[i]) + Ts[:, :3, 3])
