@@ -62,12 +62,17 @@ def mount_points(rec):
     # sensor_base checks it): the least angle between them about the shank axis
     need = COLUMN_SCREW_R + hw.SPACER_OD_MM / 2 + hw.M8.washer_d2 / 2 + 1.0
     d_mod = math.degrees(math.acos(float(np.clip((r * r + rb * rb - need * need) / (2 * r * rb), -1.0, 1.0))))
+    # ... and from the cuts of the reconfigurable base ring's split (made without the mounts): the spacer and nut, the
+    # splice bolts either side of a cut (the farther 20 mm along the ring) and their walls
+    lanes = per_record(MM.base_ring_cuts)(rec)
+    d_cut = math.degrees((max(hw.M8.washer_d2, hw.SPACERS["M8"][1]) / 2 + SPLICE_KEEP_MM + max(hw.SPLICE_GAPS_MM)
+                          + hw.M4.clearance_d / 2) / r)
     out = []
     for k, (mid, gap) in enumerate(gap_positions(ang)):
         best = None
         for a in np.arange(mid - gap / 2, mid + gap / 2, 0.5):
             score = min(dist(a, mid - gap / 2) - 8.0, dist(a, mid + gap / 2) - 8.0, *(dist(a, m) - d_mod for m in mods),
-                        3.0 * (dist(a, mid) - 6.0), 3.0 * (dist(a, mid + gap / 4) - 4.0))
+                        3.0 * (dist(a, mid) - 6.0), 3.0 * (dist(a, mid + gap / 4) - 4.0), *(dist(a, c) - d_cut for c in lanes))
             if best is None or score > best[0] + 1e-9:
                 best = (score, float(a))
         p = piv + g.polar((0, 0), r, best[1])
@@ -471,23 +476,10 @@ def exit_u_mm(rec):
     return SENSOR.exit_u_mm.get(rng, max(SENSOR.exit_u_mm.values()))
 
 
-def seat(rec, k):
-    """(origin, e_u, e_v) of sensor ``k`` of a module (module frame): :meth:`ModulePlan.seat` of the design's plan."""
-    return module_plan(rec).seat(k)
-
-
-def seat_point(rec, k, u, v):
-    return module_plan(rec).seat_point(k, u, v)
-
-
-def module_plan_radius(rec):
-    """The module's farthest point from its centre in plan (its pockets' walls)."""
-    return module_plan(rec).plan_radius()
-
-
 def module_screws(rec):
     """[(k, hole k, xy)] of the sensors' M2.5 screws in a module (module frame)."""
-    return [(k, i, seat_point(rec, k, u, v)) for k in range(3) for i, (u, v) in enumerate(SENSOR.holes_uv_mm)]
+    plan = module_plan(rec)
+    return [(k, i, plan.seat_point(k, u, v)) for k in range(3) for i, (u, v) in enumerate(SENSOR.holes_uv_mm)]
 
 
 sensor_screw, sensor_screws_bought = MM.sensor_screw, MM.sensor_screws_bought

@@ -348,3 +348,24 @@ def clearances_fast(plans, layers, base_radius_mm, angles_deg, turns_deg, cables
             v = map_coordinates(field, [rho[ai, si] / FIELD_RHO_MM, psi / FIELD_PSI_DEG], order=1, mode="nearest") - need[si]
             np.minimum.at(out[t], (ai, cab[si] - 1), v)
     return out
+
+
+def base_ring_cuts(rec):
+    """The cut angles (about the base pivot) of the reconfigurable base ring's first split plan (``geometry.split_plan``,
+    the ring as ``ring.reconfigurable_base_ring`` makes it, without the meter) of the fewest segments whose sector's box
+    fits the default printer's bed; () for none."""
+    from .. import geometry as g
+    from .. import printers
+    from .ring import reconfigurable_base_ring
+    from .splices import splice_pocket_d
+    spec = reconfigurable_base_ring(rec)
+    (X, Y), (r_in, r_out) = printers.get_printer(None).usable_mm, spec.ring
+    for k in range(2, 9):
+        w, h = 2 * r_out * math.sin(math.pi / k), r_out - r_in * math.cos(math.pi / k)
+        if not ((w <= X and h <= Y) or (w <= Y and h <= X)):
+            continue
+        plan = g.split_plan(spec.split_centre, k, list(spec.cuts), spec.joint, *spec.ring, spec.start_candidates, spec.through_ok,
+                            keepouts=list(spec.keepouts), joint_d=splice_pocket_d(spec))
+        if plan is not None:
+            return tuple(plan[0] + 360.0 * j / k for j in range(k))
+    return ()
