@@ -39,8 +39,8 @@ def module_screen(rec, n=None, clearance_mm=None):
     lay = meter.meter_layout(rec)
     hit = set()
     for a, t in zip(lay.angles_deg, lay.turns_deg):
-        c = MM.clearances(plan, layers, rb, [a], [t])[0, 0]
-        hit |= {i + 1 for i in np.flatnonzero(c < 0.0)}
+        c = MM.clearances(plan, layers, rb, [a], [t])[0, 0, :4]  # the cables (the sole zone after them is the layout's)
+        hit |= {int(i) + 1 for i in np.flatnonzero(c < 0.0)}
     return tuple(sorted(hit))
 
 
