@@ -27,8 +27,7 @@ from .ring import (EYELET_CLAMP_MM, RECONF_SPLICE_R_MM, anchor_post, base_eyelet
 from .foot import (BRIDGE_SLOT_HALF, SLIDER_W, SOLE_BOLT_UNDER_R, SOLE_CB_D, SoleGeometry, bridge_span_mm,
     foot_length_setting, platform_bridge, platform_slider, slider_setting_mm, slider_y_bolt, slider_y_travel,
     sole_geometry, sole_origin, sole_plate_fore, sole_plate_heel)  # noqa: F401
-from .shank import (shank_base)  # noqa: F401
-from .meter import (anchor_post, platform_ring, reconfigurable_base_ring, reconfigurable_platform_ring)  # noqa: F401,F811
+from .meter import (anchor_post, platform_ring, reconfigurable_base_ring, reconfigurable_platform_ring, shank_base)  # noqa: F401,F811
 from .meter import (EXIT_PLANE_Z, MODULE_HANG_MM, MODULE_SPACER_MM, SENSOR_BASE_Z, meter_clearance_ok, meter_layout,
     marker_arc_builders, marker_points, module_mount_points, mount_points, sensor_base, sensor_module)  # noqa: F401
 from .splices import (PART_TRAP_DEPTH_MM, bar_keepouts, bar_style, part_height, splice_bar_placement, splice_joints,

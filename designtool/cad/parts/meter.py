@@ -23,6 +23,7 @@ from .common import (ARC_T, CONFIGS, DOWN, PartSpec, RING_JOINT, SPLICE_KEEP_MM,
                      gap_positions, per_record, platform_ring_t, polar_angle, post_angles, post_footprint, stack, translation)
 from . import meter_module as MM
 from . import ring as _ring
+from . import shank as _shank
 from .meter_module import (COLUMN_R, COLUMN_SCREW_R, MODULE_DEPTH_MM, MODULE_FLOOR_MM, MODULE_TOP_CLEAR_MM,  # noqa: F401
                            POCKET_CLEAR_MM, POCKET_WALL_MM, SENSOR)
 
@@ -62,9 +63,9 @@ def mount_points(rec):
     # sensor_base checks it): the least angle between them about the shank axis
     need = COLUMN_SCREW_R + hw.SPACER_OD_MM / 2 + hw.M8.washer_d2 / 2 + 1.0
     d_mod = math.degrees(math.acos(float(np.clip((r * r + rb * rb - need * need) / (2 * r * rb), -1.0, 1.0))))
-    # ... and from the cuts of the reconfigurable base ring's split (made without the mounts): the spacer and nut, the
+    # ... and from the cuts of the base rings' splits (the shank base's, the reconfigurable one's: made without the mounts): the spacer and nut, the
     # splice bolts either side of a cut (the farther 20 mm along the ring) and their walls
-    lanes = per_record(MM.base_ring_cuts)(rec)
+    lanes = _ring_lanes(rec)
     d_cut = math.degrees((max(hw.M8.washer_d2, hw.SPACERS["M8"][1]) / 2 + SPLICE_KEEP_MM + max(hw.SPLICE_GAPS_MM)
                           + hw.M4.clearance_d / 2) / r)
     out = []
@@ -79,6 +80,11 @@ def mount_points(rec):
         p.setflags(write=False)
         out.append((f"meter mount {k + 1}", p))
     return tuple(out)
+
+
+@per_record
+def _ring_lanes(rec):
+    return MM.base_ring_cuts(rec, _shank.shank_base(rec)) + MM.base_ring_cuts(rec, _ring.reconfigurable_base_ring(rec))
 
 
 def mount_keepouts(rec, frame_centre=(0.0, 0.0)):
@@ -582,6 +588,14 @@ def platform_ring(rec):
 def reconfigurable_platform_ring(rec):
     spec = _ring.reconfigurable_platform_ring(rec)
     return dataclasses.replace(spec, keepouts=tuple(spec.keepouts) + tuple(ring_arc_keepouts(rec, "reconfigurable")))
+
+
+def shank_base(rec):
+    """The shank base with the meter's four M8 holes, its splits clear of their spacers and nuts."""
+    holes = ring_mount_cuts(rec, rec.pivot_base)
+    spec = _with_holes(_shank.shank_base(rec), holes)
+    return dataclasses.replace(spec, keepouts=tuple(spec.keepouts) + tuple(mount_keepouts(rec, rec.pivot_base[:2])),
+                               violations=tuple(spec.violations) + tuple(g.annulus_violations("shank_base", holes, (0, 0), *spec.ring)))
 
 
 def reconfigurable_base_ring(rec):

@@ -350,15 +350,13 @@ def clearances_fast(plans, layers, base_radius_mm, angles_deg, turns_deg, cables
     return out
 
 
-def base_ring_cuts(rec):
-    """The cut angles (about the base pivot) of the reconfigurable base ring's first split plan (``geometry.split_plan``,
-    the ring as ``ring.reconfigurable_base_ring`` makes it, without the meter) of the fewest segments whose sector's box
-    fits the default printer's bed; () for none."""
+def base_ring_cuts(rec, spec):
+    """The cut angles (about the base pivot) of a base ring's first split plan (``geometry.split_plan``; ``spec``: the
+    ring as ``ring`` / ``shank`` make it, without the meter) of the fewest segments whose sector's box fits the
+    default printer's bed; () for none."""
     from .. import geometry as g
     from .. import printers
-    from .ring import reconfigurable_base_ring
     from .splices import splice_pocket_d
-    spec = reconfigurable_base_ring(rec)
     (X, Y), (r_in, r_out) = printers.get_printer(None).usable_mm, spec.ring
     for k in range(2, 9):
         w, h = 2 * r_out * math.sin(math.pi / k), r_out - r_in * math.cos(math.pi / k)

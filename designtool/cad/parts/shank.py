@@ -8,12 +8,12 @@ import numpy as np
 from .. import geometry as g
 from .. import hardware as hw
 from .common import (PartSpec, RING_JOINT, SPLICE_NUT_KEEP_MM, gap_positions, polar_angle, translation)
-from .meter import (mount_keepouts, ring_mount_cuts)
 from .ring import (base_ring_keepouts)
 
 def shank_base(rec):
     """Shank base ring on the robot base radius, centred on the base pivot: four anchors with
-    Bowden guides, strap slots, radial centering guides and M8 spacer/tube bolt holes."""
+    Bowden guides, strap slots, radial centering guides and M8 spacer/tube bolt holes (the Turmell-Meter's M8
+    mounts are drilled by ``meter.shank_base``, as the meter is mounted on it)."""
     r = rec.radii.robot_base
     piv = rec.pivot_base
     t = hw.PLATE_T
@@ -33,7 +33,6 @@ def shank_base(rec):
         a0, a1 = mid - gap / 4 - half, mid - gap / 4 + half
         cuts.append(g.Cut(f"strap slot {k + 1}", tuple(g.polar((0, 0), rs, a0)), tuple(g.polar((0, 0), rs, a1)),
                           hw.STRAP_SLOT_W / 2))
-    cuts += ring_mount_cuts(rec, piv)  # the Turmell-Meter's M8 mounts
     viol = g.annulus_violations("shank_base", cuts, (0, 0), r_in, r_out)
     boss_cuts = [g.hole(f"Bowden boss {i + 1}", p, hw.BOWDEN_BOSS_D, keep_mm=SPLICE_NUT_KEEP_MM) for i, p in enumerate(anchors)]
     # a stack of prisms: the plate, and the Bowden bosses standing on it (0.5 mm into it), every cut through both
@@ -44,4 +43,4 @@ def shank_base(rec):
     return PartSpec("shank_base", "shank ring: 4 Bowden-guided anchors at the design angles, strap slots, centering guides, M8 bolts",
                     solid, tuple(viol), (translation(piv[0], piv[1], 0.0),), config="fixed", split_centre=(0.0, 0.0),
                     cuts=tuple(cuts + boss_cuts), ring=(r_in, r_out), joint=RING_JOINT(r, hwid), splice_bar="counterbore",
-                    profile=plate, raised=(bosses,), body="shank", keepouts=tuple(base_ring_keepouts(rec, "fixed")) + tuple(mount_keepouts(rec, piv[:2])))
+                    profile=plate, raised=(bosses,), body="shank", keepouts=tuple(base_ring_keepouts(rec, "fixed")))
