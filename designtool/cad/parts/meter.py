@@ -19,8 +19,8 @@ from .. import hardware as hw
 from .. import joints as J
 from .. import sensor_drawings as SD
 from ...mechanism import sensing
-from .common import (ARC_T, CONFIGS, DOWN, PartSpec, RING_JOINT, SPLICE_KEEP_MM, cut_all,
-                     gap_positions, per_record, platform_ring_t, polar_angle, post_angles, post_footprint, stack, translation)
+from .common import (ARC_T, CONFIGS, DOWN, POST_BOSS_R, PartSpec, RING_JOINT, SPLICE_KEEP_MM, cut_all,
+                     gap_positions, per_record, platform_ring_t, polar_angle, post_angles, post_footprint, ring_step_deg, stack, translation)
 from . import meter_module as MM
 from . import ring as _ring
 from . import shank as _shank
@@ -68,11 +68,17 @@ def mount_points(rec):
     lanes = _ring_lanes(rec)
     d_cut = math.degrees((max(hw.M8.washer_d2, hw.SPACERS["M8"][1]) / 2 + SPLICE_KEEP_MM + max(hw.SPLICE_GAPS_MM)
                           + hw.M4.clearance_d / 2) / r)
+    # ... and from a cable: its base eyelet's bolts (one step or more either side, on the reconfigurable ring's hole
+    # nearest the cable: half a step off at most) with their bosses, and the mount's washer
+    rr = rec.radii.robot_base
+    c0, b1, _ = post_footprint(rr, 0.0)
+    d_edge = max(8.0, math.degrees((float(np.linalg.norm(b1 - c0)) + POST_BOSS_R + hw.M8.washer_d2 / 2 + 1.0) / r)
+                 + ring_step_deg(rr) / 2)
     out = []
     for k, (mid, gap) in enumerate(gap_positions(ang)):
         best = None
         for a in np.arange(mid - gap / 2, mid + gap / 2, 0.5):
-            score = min(dist(a, mid - gap / 2) - 8.0, dist(a, mid + gap / 2) - 8.0, *(dist(a, m) - d_mod for m in mods),
+            score = min(dist(a, mid - gap / 2) - d_edge, dist(a, mid + gap / 2) - d_edge, *(dist(a, m) - d_mod for m in mods),
                         3.0 * (dist(a, mid) - 6.0), 3.0 * (dist(a, mid + gap / 4) - 4.0), *(dist(a, c) - d_cut for c in lanes))
             if best is None or score > best[0] + 1e-9:
                 best = (score, float(a))
@@ -194,37 +200,7 @@ def meter_clearance_ok(rec):
     return (not lay.problems), lay.problems
 
 
-@dataclasses.dataclass(frozen=True)
-class SensorBaseShape:
-    """The Turmell-Meter base's plan (shank frame, about the shank axis): the ring band, the three module
-    pads and the four M8 mount tabs (stadiums from the mount out to the band): the one home of its outline,
-    for the part (:func:`sensor_base`) and the optimiser's cable screen (``cad.cable_screen.cable_screen``)."""
-
-    band: tuple  # (r_in, r_out) mm
-    pad_centres: np.ndarray  # (3, 2)
-    pad_r: float
-    mounts: tuple  # ((name, xy), ...) the M8 mounts
-    tab_ends: tuple  # (xy on the band, ...) the other end of each mount's tab
-    tab_r: float
-
-    def outline(self):
-        return m3.CrossSection.batch_boolean([g.annulus_2d((0, 0), *self.band)] + [
-            m3.CrossSection.circle(self.pad_r, hw.SEGMENTS_LARGE).translate([float(c[0]), float(c[1])]) for c in self.pad_centres] + [
-            g.stadium_2d(p, q, self.tab_r, hw.SEGMENTS_LARGE) for (_, p), q in zip(self.mounts, self.tab_ends)], m3.OpType.Add)
-
-    def distance(self, xy):
-        """(n,) distance (mm) of points ``xy`` (n, 2) outside the outline (<= 0 inside): the band, pads and tabs
-        as the exact primitives the outline unites (its polygons approximate the circles from inside)."""
-        xy = np.asarray(xy, float).reshape(-1, 2)
-        r = np.hypot(xy[:, 0], xy[:, 1])
-        d = np.maximum(self.band[0] - r, r - self.band[1])
-        for c in self.pad_centres:
-            d = np.minimum(d, np.hypot(*(xy - c).T) - self.pad_r)
-        for (_, p), q in zip(self.mounts, self.tab_ends):
-            p, q = np.asarray(p, float), np.asarray(q, float)
-            u = np.clip(((xy - p) @ (q - p)) / max(float((q - p) @ (q - p)), 1e-12), 0.0, 1.0)
-            d = np.minimum(d, np.hypot(*(xy - p - u[:, None] * (q - p)).T) - self.tab_r)
-        return d
+SensorBaseShape = MM.SensorBaseShape  # the base's plan (its home: meter_module, beside the modules' plan)
 
 
 @per_record

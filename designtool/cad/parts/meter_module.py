@@ -17,6 +17,7 @@ import math
 import manifold3d as m3
 import numpy as np
 
+from .. import geometry as g
 from .. import hardware as hw
 from .. import sensor_drawings as SD
 
@@ -88,6 +89,39 @@ class ModulePlan:
     def plan_radius(self):
         """The module's farthest point from its centre in plan (its pockets' walls)."""
         return max(float(np.linalg.norm(p, axis=1).max()) for _, _, polys in self.layers for p in polys)
+
+
+@dataclasses.dataclass(frozen=True)
+class SensorBaseShape:
+    """The Turmell-Meter base's plan (shank frame, about the shank axis): the ring band, the three module
+    pads and the four M8 mount tabs (stadiums from the mount out to the band): the one home of its outline,
+    for the part (``meter.sensor_base``) and the optimiser's cable screen (``cad.cable_screen.cable_screen``)."""
+
+    band: tuple  # (r_in, r_out) mm
+    pad_centres: np.ndarray  # (3, 2)
+    pad_r: float
+    mounts: tuple  # ((name, xy), ...) the M8 mounts
+    tab_ends: tuple  # (xy on the band, ...) the other end of each mount's tab
+    tab_r: float
+
+    def outline(self):
+        return m3.CrossSection.batch_boolean([g.annulus_2d((0, 0), *self.band)] + [
+            m3.CrossSection.circle(self.pad_r, hw.SEGMENTS_LARGE).translate([float(c[0]), float(c[1])]) for c in self.pad_centres] + [
+            g.stadium_2d(p, q, self.tab_r, hw.SEGMENTS_LARGE) for (_, p), q in zip(self.mounts, self.tab_ends)], m3.OpType.Add)
+
+    def distance(self, xy):
+        """(n,) distance (mm) of points ``xy`` (n, 2) outside the outline (<= 0 inside): the band, pads and tabs
+        as the exact primitives the outline unites (its polygons approximate the circles from inside)."""
+        xy = np.asarray(xy, float).reshape(-1, 2)
+        r = np.hypot(xy[:, 0], xy[:, 1])
+        d = np.maximum(self.band[0] - r, r - self.band[1])
+        for c in self.pad_centres:
+            d = np.minimum(d, np.hypot(*(xy - c).T) - self.pad_r)
+        for (_, p), q in zip(self.mounts, self.tab_ends):
+            p, q = np.asarray(p, float), np.asarray(q, float)
+            u = np.clip(((xy - p) @ (q - p)) / max(float((q - p) @ (q - p)), 1e-12), 0.0, 1.0)
+            d = np.minimum(d, np.hypot(*(xy - p - u[:, None] * (q - p)).T) - self.tab_r)
+        return d
 
 
 def sensor_screw(rec=None):
@@ -354,7 +388,6 @@ def base_ring_cuts(rec, spec):
     """The cut angles (about the base pivot) of a base ring's first split plan (``geometry.split_plan``; ``spec``: the
     ring as ``ring`` / ``shank`` make it, without the meter) of the fewest segments whose sector's box fits the
     default printer's bed; () for none."""
-    from .. import geometry as g
     from .. import printers
     from .splices import splice_pocket_d
     (X, Y), (r_in, r_out) = printers.get_printer(None).usable_mm, spec.ring
