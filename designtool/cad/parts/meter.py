@@ -169,15 +169,17 @@ SOLE_INDEX = 5  # the sole plates' zone in the modules' clearance tables (after 
 
 
 def sole_zone(rec):
-    """(index, outline (4, 2), z_lo, z_hi, need) of the zone no module may enter (``meter_off_sole``): the sole plates'
-    footprint over the fore plate's whole travel, from their underside to ``FOOT_ZONE_MM`` over the plates."""
+    """(index, outline (4, 2), z_lo, z_hi, need) of the zone no module may enter (``meter_off_sole``, as it measures):
+    the sole plates' footprint (the fore plate at the patient's setting), from their underside to
+    ``meter_checks.HEEL_ZONE_MM`` over the heel cup's top."""
+    from ..meter_checks import HEEL_ZONE_MM
     from .foot import sole_geometry, sole_origin
     sg = sole_geometry(rec)
     ox, oy = (float(v) for v in sole_origin(rec))
-    x1 = ox + sg.xf_lo + sg.travel + sg.Lf
+    x1 = ox + sg.xf_lo + sg.travel / 2 + sg.Lf
     poly = np.array([[ox, oy - sg.W / 2], [x1, oy - sg.W / 2], [x1, oy + sg.W / 2], [ox, oy + sg.W / 2]])
     st = stack(rec)
-    return SOLE_INDEX, poly, st.sole_bot, st.pz + FOOT_ZONE_MM, 2.0
+    return SOLE_INDEX, poly, st.sole_bot, st.pz + hw.HEEL_WALL_H + HEEL_ZONE_MM, 2.0
 
 
 def module_plan(rec):
