@@ -13,6 +13,7 @@ from ..core.geometry import segment_distance_xyz
 from ..mechanism import actuation as _actuation, envelope as _envelope, statics, synthesis
 from ..patient.population import Patients
 
+_EXACT_POSES = 4096  # poses per batch of motor_capacity's exact tension distributions (memory: ~40 MB)
 POPULATION_GRID_N = 11  # default ROM grid (n x n) of population runs; the design default is synthesis.GRID_N
 
 
@@ -81,10 +82,12 @@ class MotorSpec:
     t_max_n: float
 
 
-def motor_spec(options):
-    """The :class:`MotorSpec` of a design's options."""
+def motor_spec(options, printed=False):
+    """The :class:`MotorSpec` of a design's options; ``printed``: only the motors a printed actuator unit holds
+    (``actuation.printed_motor_candidates``: the optimiser's rule)."""
     o = options.actuation.checked()
-    return MotorSpec(tuple(_actuation.motor_candidates(o.motor)), float(o.motor_peak_derating),
+    pick = _actuation.printed_motor_candidates if printed else _actuation.motor_candidates
+    return MotorSpec(tuple(pick(o.motor)), float(o.motor_peak_derating),
                      o.capstan_factor * o.pulley_mm / 2000.0,
                      np.radians(o.joint_speed_deg_s) / (o.pulley_mm / 2.0) * 60.0 / (2 * np.pi), float(o.t_max_n))
 
@@ -104,6 +107,34 @@ def motor_verdicts(spec, rms_n, peak_n, arm_mm, pose_peak_n=None, pose_arm_mm=No
     return ok & fin, tq
 
 
+def motor_rated_cap(spec, peak_n, arm_mm, pose_peak_n, pose_arm_mm):
+    """The RMS side of :func:`motor_verdicts` factored out: per patient the largest rated torque (N*m) among the
+    motors whose peak and pose-by-pose speed rules (``actuation.motor_fits``) pass, -inf where none, and
+    whether the peak torque and speed are finite. Some motor fits iff ``torque_per_n x rms <= cap`` (the same
+    comparisons as ``motor_verdicts``: rated >= RMS for one of those motors), so the verdicts of several RMS
+    bounds cost one pass over the motors, each on the patients no stronger-rated motor passed. Patients (m,),
+    poses (m, G)."""
+    tq, sp = spec.torque_per_n * np.asarray(peak_n, float), spec.rpm_per_mm * np.asarray(arm_mm, float)
+    ptq, psp = spec.torque_per_n * np.asarray(pose_peak_n, float), spec.rpm_per_mm * np.asarray(pose_arm_mm, float)
+    cap = np.full(tq.shape, -np.inf)
+    todo = np.arange(tq.size)  # (m,) patients, poses (m, G); the strongest rated first: its pass is the largest
+    for m in sorted(spec.motors, key=lambda m: -m.rated_torque_nm):
+        if not todo.size:
+            break
+        _, p_ok, s_ok, _ = _actuation.motor_fits(m, 0.0, tq[todo], sp[todo], spec.derating, ptq[todo], psp[todo])
+        hit = p_ok & s_ok
+        cap[todo[hit]] = m.rated_torque_nm
+        todo = todo[~hit]
+    return cap, tq, np.isfinite(tq) & np.isfinite(sp)
+
+
+def _capped(spec, cap, fin, rms_n):
+    """:func:`motor_verdicts` from :func:`motor_rated_cap` at one RMS (N)."""
+    tr = spec.torque_per_n * rms_n
+    with np.errstate(invalid="ignore"):
+        return (cap >= tr) & fin & np.isfinite(tr)
+
+
 def motor_capacity(spec, A, bg, pose_peak, pose_finite, corners, t_min, geometric_ok=None):
     """(passed, peak torque N*m) per patient; A (m, G, 2, 4), bg (m, G, 2), pose_peak / pose_finite (m, G) over
     the box (required and largest finite). Where every pose is held, the largest per-cable RMS lies between
@@ -121,18 +152,23 @@ def motor_capacity(spec, A, bg, pose_peak, pose_finite, corners, t_min, geometri
     arm = pose_arm.max(1)
     pose_t = np.where(np.isfinite(pose_finite), pose_finite, np.nan)  # a pose held at no corner: the peak stands for it
     q = np.sqrt(np.mean(np.where(held[:, None], pose_peak, 0.0) ** 2, 1))  # the poses' peaks: a looser upper end
-    first, _ = motor_verdicts(spec, np.where(held, q, pk), pk, arm, pose_t, pose_arm)
-    rest = np.flatnonzero(held & ~first)  # each corner's own peak only where the looser end does not decide
+    cap, tq, fin = motor_rated_cap(spec, pk, arm, pose_t, pose_arm)  # the peak and speed rules, once
+    first = _capped(spec, cap, fin, np.where(held, q, pk))
+    # each corner's own peak only where the looser end does not decide and some motor could still fit (its peak and
+    # speed rules pass and its rated torque covers t_min, the least RMS): elsewhere every bound's verdict is False
+    rest = np.flatnonzero(held & ~first & _capped(spec, cap, fin, np.full(m, float(t_min))))
     if rest.size:
         q2 = np.zeros(rest.size)
         Af, bf = A[rest].reshape(-1, 2, 4), bg[rest].reshape(-1, 2)
-        for c in corners:  # the closed form at a zero box, load shifted to the corner
-            pc, _ = _envelope.box_peak_tensions(Af, bf + c, 0.0, 0.0, t_min)
+        # each corner's closed-form peak (the load shifted to the corner), the four on one zonotope per pose
+        pcs = _envelope.required_peak_tensions(Af, bf[:, None, :] + np.asarray(corners)[None], t_min)  # (P, 4)
+        for k in range(len(corners)):
+            pc = pcs[:, k]
             q2 += np.mean(np.where(np.isfinite(pc), pc, 0.0).reshape(rest.size, G) ** 2, 1) / len(corners)
         q[rest] = np.sqrt(q2)
     q_hi = np.where(held, q, pk)  # a pose not held: its held corners' tensions are at most the largest
-    hi, tq = motor_verdicts(spec, q_hi, pk, arm, pose_t, pose_arm)
-    lo, _ = motor_verdicts(spec, np.where(held, np.maximum(q / 2.0, t_min), t_min), pk, arm, pose_t, pose_arm)
+    hi = _capped(spec, cap, fin, q_hi)
+    lo = _capped(spec, cap, fin, np.where(held, np.maximum(q / 2.0, t_min), t_min))
     ok = hi.copy()
     open_ = lo & ~hi
     # resolved exactly where the fit depends on it (every pose held within t_max, the geometry's checks
@@ -141,19 +177,19 @@ def motor_capacity(spec, A, bg, pose_peak, pose_finite, corners, t_min, geometri
     ok[open_ & ~need] = lo[open_ & ~need]
     exact = np.flatnonzero(need)
     tc, st = corners[0]
-    for i in exact:
-        env = _envelope.hold_envelope(A[i], bg[i], tc, st, t_min, spec.t_max_n)
-        T = np.where(np.isfinite(env.peak_n)[..., None], env.tensions_n, np.nan)
-        if not np.isfinite(T).any():
-            ok[i], tq[i] = False, np.nan
-            continue
-        p_ = float(np.nanmax(T))
-        r_ = float(np.nanmax(np.sqrt(np.nanmean(T ** 2, axis=(0, 1)))))
+    per = max(1, _EXACT_POSES // G)  # patients per batch of the exact distributions (memory bound)
+    for s0 in range(0, exact.size, per):
+        idx = exact[s0:s0 + per]  # every pose of these patients at once (hold_envelope is pose by pose)
+        env = _envelope.hold_envelope(A[idx].reshape(-1, 2, 4), bg[idx].reshape(-1, 2), tc, st, t_min, spec.t_max_n)
+        T = np.where(np.isfinite(env.peak_n)[..., None], env.tensions_n, np.nan).reshape(idx.size, G, -1, 4)
+        some = np.isfinite(T).any(axis=(1, 2, 3))
         with warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)  # a pose held at no corner: NaN
-            pt = np.nanmax(T, axis=(1, 2))
-        v, t = motor_verdicts(spec, np.array([r_]), np.array([p_]), np.array([arm[i]]), pt[None], pose_arm[i][None])
-        ok[i], tq[i] = v[0], t[0]
+            warnings.simplefilter("ignore", RuntimeWarning)  # a pose held at no corner (or no pose at all): NaN
+            p_ = np.nanmax(T, axis=(1, 2, 3))
+            r_ = np.nanmax(np.sqrt(np.nanmean(T ** 2, axis=(1, 2))), axis=1)  # per cable over poses x corners
+            pt = np.nanmax(T, axis=(2, 3))
+        v, t = motor_verdicts(spec, r_, p_, arm[idx], pt, pose_arm[idx])
+        ok[idx], tq[idx] = np.where(some, v, False), np.where(some, t, np.nan)
     return ok, tq
 
 

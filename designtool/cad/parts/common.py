@@ -22,10 +22,11 @@ _PER_RECORD = {}
 def per_record(fn):
     """Memoise ``fn(rec, *args)`` for the life of the record (a frozen ``DesignRecord``; ``args`` hashable): a
     builder's derived layout (the meter's, its mounts) is asked for by many parts of one build and by the
-    optimiser's screen, and is the same each time. The result must not be mutated (tuples, frozen dataclasses)."""
+    optimiser's screen, and is the same each time. The result must not be mutated (tuples, frozen dataclasses).
+    A result made within ``geometry.no_solids`` (the screen's builds) is kept apart: its solids are empty."""
     @functools.wraps(fn)
     def wrapper(rec, *args):
-        key = (id(rec), fn.__qualname__, args)
+        key = (id(rec), fn.__qualname__, args, g.solids_off())
         if key not in _PER_RECORD:
             _PER_RECORD[key] = fn(rec, *args)
             weakref.finalize(rec, _PER_RECORD.pop, key, None)
@@ -105,7 +106,7 @@ def gap_positions(angles):
 
 
 def cut_all(solid, cuts, z0, h):
-    if not cuts:
+    if not cuts or g.solids_off():  # the screen's builds (geometry.no_solids): no cut solids to make
         return solid
     return solid - m3.Manifold.batch_boolean([c.solid(z0, h) for c in cuts], m3.OpType.Add)
 
@@ -139,12 +140,14 @@ class Engraving:
 def engraving_marks(shapes, top_z):
     """The :class:`Engraving` of 2D strokes (united in 2D) ENGRAVE_DEPTH deep below ``top_z``; None without strokes."""
     shapes = [s for s in shapes if s is not None]
-    if not shapes:
+    if not shapes or g.solids_off():  # the screen's builds (geometry.no_solids) engrave nothing
         return None
     return Engraving(m3.CrossSection.batch_boolean(shapes, m3.OpType.Add), float(top_z))
 
 
 def tick_mark(p0, p1):
+    if g.solids_off():  # an engraving only (engraving_marks): none in the screen's builds
+        return m3.CrossSection()
     return g.stadium_2d(p0, p1, hw.ENGRAVE_STROKE / 2, 8)
 
 
