@@ -17,15 +17,28 @@ import numpy as np
 from .. import geometry as g
 from .. import hardware as hw
 from .. import joints as J
+from .. import sensor_drawings as SD
 from ...mechanism import sensing
-from .common import (ARC_T, CONFIGS, DOWN, FLIP_X, POST_BOSS_R, PartSpec, RING_JOINT, SPLICE_KEEP_MM, bridge_width, cut_all,
-                     gap_positions, per_record, platform_ring_t, polar_angle, post_angles, post_footprint, stack, translation)
+from .common import (ARC_T, CONFIGS, DOWN, POST_BOSS_R, PartSpec, RING_JOINT, SPLICE_KEEP_MM, cut_all,
+                     gap_positions, per_record, platform_ring_t, polar_angle, post_angles, post_footprint, ring_step_deg, stack, translation)
+from . import meter_module as MM
 from . import ring as _ring
+from . import shank as _shank
+from .meter_module import (COLUMN_R, COLUMN_SCREW_R, MODULE_DEPTH_MM, MODULE_FLOOR_MM, MODULE_TOP_CLEAR_MM,  # noqa: F401
+                           POCKET_CLEAR_MM, POCKET_WALL_MM, SENSOR)
 
 SENSOR_BASE_Z = -hw.PLATE_T - hw.SPLICE_BAR_T  # under the shank base and its splice bars
-MODULE_HANG_MM = hw.PLATE_T  # modules hang below the sensor base's splice-bar layer
+MODULE_HANG_MM = 2 * hw.PLATE_T  # modules hang below the sensor base's splice-bar layer and the tips of its M8 bolts
 MODULE_SPACER_MM = hw.PLATE_T + MODULE_HANG_MM  # spacer between the sensor base and a module (past its own 6 mm splice bars)
-EXIT_PLANE_Z = SENSOR_BASE_Z  # the wire exits' mouths (the sensor base's underside): z = 0 of the identification frame
+# the sensor module (docs/meter.md, "The module"): a printed holder of three draw-wire sensors standing on its floor,
+# made from the sensor's drawing (cad/sensor_drawings.py), hung on the sensor base by three M4 screws in a central column
+# (its plan, the one home of its outline: cad/parts/meter_module.py)
+LUG_T = 8.0  # the column's top above the nut windows (the screws' grip in the module)
+WINDOW_H = 10.0  # a nut window under the lug: washer, nut and the screw's end, open to the column's side
+NOZZLE_HOLE_D = 6.0  # the wire exit's hole in the floor (the boss's diameter is not given: assumption)
+MODULE_TOP_Z = SENSOR_BASE_Z - MODULE_SPACER_MM  # the column's top against the spacers
+EXIT_PLANE_Z = MODULE_TOP_Z - MODULE_DEPTH_MM  # the wire exits' mouths (the module floors' underside): z = 0 of the
+# identification frame
 MOUNT_R_OFFSET_MM = 9.0  # the meter's M8 mounts this far outside the robot base circle (clear of its M4 hole circle)
 MOUNT_SPACER_MM = hw.SPLICE_BAR_T  # M8 spacer between the base ring and the sensor base (the splice-bar layer)
 MOUNT_TAB_R = 11.0  # sensor base tab round an M8 mount
@@ -46,21 +59,38 @@ def mount_points(rec):
     r = rec.radii.robot_base + MOUNT_R_OFFSET_MM
     rb = rec.radii.sensor_base
     dist = lambda a, b: abs((a - b + 180.0) % 360.0 - 180.0)  # noqa: E731
-    # a mount's washer and nut keep 1 mm from a module's cup: the least angle between them about the shank axis
-    need = rec.radii.sensor_module + 5.0 + hw.MODULE_WALL + hw.M8.washer_d2 / 2 + 1.0
+    # a mount's washer and nut keep 1 mm from a module's M4 spacers (the module itself hangs under the bolts' tips,
+    # sensor_base checks it): the least angle between them about the shank axis
+    need = COLUMN_SCREW_R + hw.SPACER_OD_MM / 2 + hw.M8.washer_d2 / 2 + 1.0
     d_mod = math.degrees(math.acos(float(np.clip((r * r + rb * rb - need * need) / (2 * r * rb), -1.0, 1.0))))
+    # ... and from the cuts of the base rings' splits (the shank base's, the reconfigurable one's: made without the mounts): the spacer and nut, the
+    # splice bolts either side of a cut (the farther 20 mm along the ring) and their walls
+    lanes = _ring_lanes(rec)
+    d_cut = math.degrees((max(hw.M8.washer_d2, hw.SPACERS["M8"][1]) / 2 + SPLICE_KEEP_MM + max(hw.SPLICE_GAPS_MM)
+                          + hw.M4.clearance_d / 2) / r)
+    # ... and from a cable: its base eyelet's bolts (one step or more either side, on the reconfigurable ring's hole
+    # nearest the cable: half a step off at most) with their bosses, and the mount's washer
+    rr = rec.radii.robot_base
+    c0, b1, _ = post_footprint(rr, 0.0)
+    d_edge = max(8.0, math.degrees((float(np.linalg.norm(b1 - c0)) + POST_BOSS_R + hw.M8.washer_d2 / 2 + 1.0) / r)
+                 + ring_step_deg(rr) / 2)
     out = []
     for k, (mid, gap) in enumerate(gap_positions(ang)):
         best = None
         for a in np.arange(mid - gap / 2, mid + gap / 2, 0.5):
-            score = min(dist(a, mid - gap / 2) - 8.0, dist(a, mid + gap / 2) - 8.0, *(dist(a, m) - d_mod for m in mods),
-                        3.0 * (dist(a, mid) - 6.0), 3.0 * (dist(a, mid + gap / 4) - 4.0))
+            score = min(dist(a, mid - gap / 2) - d_edge, dist(a, mid + gap / 2) - d_edge, *(dist(a, m) - d_mod for m in mods),
+                        3.0 * (dist(a, mid) - 6.0), 3.0 * (dist(a, mid + gap / 4) - 4.0), *(dist(a, c) - d_cut for c in lanes))
             if best is None or score > best[0] + 1e-9:
                 best = (score, float(a))
         p = piv + g.polar((0, 0), r, best[1])
         p.setflags(write=False)
         out.append((f"meter mount {k + 1}", p))
     return tuple(out)
+
+
+@per_record
+def _ring_lanes(rec):
+    return MM.base_ring_cuts(rec, _shank.shank_base(rec)) + MM.base_ring_cuts(rec, _ring.reconfigurable_base_ring(rec))
 
 
 def mount_keepouts(rec, frame_centre=(0.0, 0.0)):
@@ -106,8 +136,61 @@ def meter_layout(rec):
     identification frame, whose z = 0 is the wire exits' plane ``EXIT_PLANE_Z``)."""
     cab = [polar_angle(a.base[:2]) for a in rec.anchors]
     marker_z = stack(rec).ring_top - platform_ring_t(rec) - hw.PLATE_T - EXIT_PLANE_Z
-    return sensing.meter_layout(arc_radius(rec, "fixed"), rec.radii.sensor_base, rec.radii.sensor_module, marker_z, cab,
-                                _blocked(rec), platform_centre=tuple(float(v) for v in rec.pivot_platform[:2]))
+    # the modules' clearance from the cables themselves, for the plan of either wire exit of the drawing (the
+    # sensor's range is chosen from the wires this layout gives): the angle and turn of each module from it
+    plans = tuple(MM.ModulePlan(rec.radii.sensor_module, u) for u in sorted(set(SENSOR.exit_u_mm.values())))
+    layers = module_cable_layers(rec)
+    rb = rec.radii.sensor_base
+    lay = sensing.meter_layout(arc_radius(rec, "fixed"), rb, rec.radii.sensor_module, marker_z, cab, _blocked(rec),
+                               platform_centre=tuple(float(v) for v in rec.pivot_platform[:2]),
+                               clearance=lambda a, t: MM.clearances_fast(plans, layers, rb, a, t), turns_deg=MM.TURNS_DEG,
+                               min_clearance_mm=0.0)
+    # the chosen modules' clearance, exact (the cable segments against the plans' polygons)
+    exact = [np.min([MM.clearances(p, layers, rb, [a], [t])[0, 0] for p in plans], axis=0) for a, t in zip(lay.angles_deg, lay.turns_deg)]
+    why = []
+    for n, a, t, c in zip("ABC", lay.angles_deg, lay.turns_deg, exact):
+        what = [f"cable {i + 1} ({c[i]:+.1f} mm)" for i in range(4) if c[i] < 0]
+        what += ["the sole plates' zone (the foot over them)"] if c[SOLE_INDEX - 1] < 0 else []
+        if what:
+            why.append(f"module {n} at {a:.1f} deg, turned {t:g} deg, meets " + ", ".join(what) + " at its best place")
+    return dataclasses.replace(lay, clearance_mm=float(min(c[:4].min() for c in exact)),
+                               problems=tuple(p for p in lay.problems if "mm from cable" not in p) + tuple(why))
+
+
+@per_record
+def module_cable_layers(rec, n=None, rad=None):
+    """:class:`~designtool.cad.parts.meter_module.CableLayers` of the design's cables in the modules' layers
+    (both ring configurations, the n x n ROM grid of the build's cable check; ``rad`` the cable's radius + the
+    build's clearance unless given)."""
+    return MM.design_cable_layers(rec, n, rad, EXIT_PLANE_Z, (sole_zone(rec),))
+
+
+SOLE_INDEX = 5  # the sole plates' zone in the modules' clearance tables (after cables 1..4)
+
+
+def sole_zone(rec):
+    """(index, outline (4, 2), z_lo, z_hi, need) of the zone no module may enter (``meter_off_sole``, as it measures):
+    the sole plates' footprint (the fore plate at the patient's setting), from their underside to
+    ``meter_checks.HEEL_ZONE_MM`` over the heel cup's top."""
+    from ..meter_checks import HEEL_ZONE_MM
+    from .foot import sole_geometry, sole_origin
+    sg = sole_geometry(rec)
+    ox, oy = (float(v) for v in sole_origin(rec))
+    x1 = ox + sg.xf_lo + sg.travel / 2 + sg.Lf
+    poly = np.array([[ox, oy - sg.W / 2], [x1, oy - sg.W / 2], [x1, oy + sg.W / 2], [ox, oy + sg.W / 2]])
+    st = stack(rec)
+    return SOLE_INDEX, poly, st.sole_bot, st.pz + hw.HEEL_WALL_H + HEEL_ZONE_MM, 2.0
+
+
+def module_plan(rec):
+    """The :class:`~designtool.cad.parts.meter_module.ModulePlan` of the design's modules (the chosen sensor's exit)."""
+    return MM.ModulePlan(rec.radii.sensor_module, exit_u_mm(rec))
+
+
+def module_placements(rec):
+    """[(centre (2,), frame turn deg)] of the three modules (shank frame): the layout's angles and turns."""
+    lay = meter_layout(rec)
+    return [MM.placement_2d(rec.radii.sensor_base, a, t) for a, t in zip(lay.angles_deg, lay.turns_deg)]
 
 
 def meter_clearance_ok(rec):
@@ -119,37 +202,7 @@ def meter_clearance_ok(rec):
     return (not lay.problems), lay.problems
 
 
-@dataclasses.dataclass(frozen=True)
-class SensorBaseShape:
-    """The Turmell-Meter base's plan (shank frame, about the shank axis): the ring band, the three module
-    pads and the four M8 mount tabs (stadiums from the mount out to the band): the one home of its outline,
-    for the part (:func:`sensor_base`) and the optimiser's cable screen (``cad.cable_screen.cable_screen``)."""
-
-    band: tuple  # (r_in, r_out) mm
-    pad_centres: np.ndarray  # (3, 2)
-    pad_r: float
-    mounts: tuple  # ((name, xy), ...) the M8 mounts
-    tab_ends: tuple  # (xy on the band, ...) the other end of each mount's tab
-    tab_r: float
-
-    def outline(self):
-        return m3.CrossSection.batch_boolean([g.annulus_2d((0, 0), *self.band)] + [
-            m3.CrossSection.circle(self.pad_r, hw.SEGMENTS_LARGE).translate([float(c[0]), float(c[1])]) for c in self.pad_centres] + [
-            g.stadium_2d(p, q, self.tab_r, hw.SEGMENTS_LARGE) for (_, p), q in zip(self.mounts, self.tab_ends)], m3.OpType.Add)
-
-    def distance(self, xy):
-        """(n,) distance (mm) of points ``xy`` (n, 2) outside the outline (<= 0 inside): the band, pads and tabs
-        as the exact primitives the outline unites (its polygons approximate the circles from inside)."""
-        xy = np.asarray(xy, float).reshape(-1, 2)
-        r = np.hypot(xy[:, 0], xy[:, 1])
-        d = np.maximum(self.band[0] - r, r - self.band[1])
-        for c in self.pad_centres:
-            d = np.minimum(d, np.hypot(*(xy - c).T) - self.pad_r)
-        for (_, p), q in zip(self.mounts, self.tab_ends):
-            p, q = np.asarray(p, float), np.asarray(q, float)
-            u = np.clip(((xy - p) @ (q - p)) / max(float((q - p) @ (q - p)), 1e-12), 0.0, 1.0)
-            d = np.minimum(d, np.hypot(*(xy - p - u[:, None] * (q - p)).T) - self.tab_r)
-        return d
+SensorBaseShape = MM.SensorBaseShape  # the base's plan (its home: meter_module, beside the modules' plan)
 
 
 @per_record
@@ -165,8 +218,8 @@ def sensor_base_shape(rec):
 
 
 def sensor_base(rec):
-    """Turmell-Meter base on the sensor base radius: three module pads (at the layout's angles) with wire
-    exits and M4 mounts, four tabs with the M8 mounts to the shank-side ring."""
+    """Turmell-Meter base on the sensor base radius: three module pads (at the layout's angles) with the modules'
+    M4 mounts, four tabs with the M8 mounts to the shank-side ring."""
     rb = rec.radii.sensor_base
     t = hw.PLATE_T
     shape = sensor_base_shape(rec)
@@ -175,10 +228,8 @@ def sensor_base(rec):
     outline = shape.outline()
     cuts, viol = [], []
     mounts = module_mount_points(rec)
-    for m, c in enumerate(centres):
-        mod = [g.hole(f"module {'ABC'[m]} wire exit {w + 1}", p, hw.WIRE_EXIT_D, keep_mm=2 * hw.MIN_WALL_MM)
-               for w, p in enumerate(_wire_exit_points(rec, m))]
-        mod += [g.hole(f"{name}", p, hw.M4.clearance_d) for name, p in mounts[3 * m:3 * m + 3]]
+    for m, c in enumerate(centres):  # the wires leave the modules' floors under it (no wire through the base)
+        mod = [g.hole(f"{name}", p, hw.M4.clearance_d) for name, p in mounts[3 * m:3 * m + 3]]
         for x in mod:
             d = np.linalg.norm(np.asarray(x.p0) - c)
             if pad_r - d - x.r < hw.MIN_WALL_MM:
@@ -201,15 +252,19 @@ def sensor_base(rec):
     top = (outline - holes - sinks, float(t - cb), float(cb))
     solid = g.stack_solid((plate, top))
     pads = [g.hole(f"module pad {'ABC'[m]}", c, 2 * pad_r) for m, c in enumerate(centres)]
-    grip = t - cb + MODULE_SPACER_MM + hw.MODULE_FLOOR
+    grip = t - cb + MODULE_SPACER_MM + LUG_T
     joints = tuple(J.joint("sensor modules to the Turmell-Meter base", name, "M4", "button", (p[0], p[1], SENSOR_BASE_Z + t - cb), DOWN,
                            ("sensor_base", "sensor_module"), grip, washer_head=False, body="shank",
                            spacers=((t - cb, t - cb + MODULE_SPACER_MM),), step=9,
                            how=f"button heads sunk flush in the base's counterbores, through a {MODULE_SPACER_MM:g} mm spacer and the "
-                               "module's floor; washer and nut inside the module")
+                               "module column's top; washer and nut in the column's window")
                    for name, p in mounts)
     joints += tuple(mount_joints(rec))
-    return PartSpec("sensor_base", "Turmell-Meter base: 3 module pads with wire exits and mounts, 4 M8 mount tabs", solid, tuple(viol),
+    for j in joints:
+        if j.size == "M8" and hw.PLATE_T + hw.M8.washer_h - j.length_mm < MODULE_TOP_Z + 1.0:
+            viol.append(f"sensor_base: {j.name}'s M8 x {j.length_mm} reaches within 1 mm of the modules' tops (z {MODULE_TOP_Z:g})")
+            break
+    return PartSpec("sensor_base", "Turmell-Meter base: 3 module pads with their mounts, 4 M8 mount tabs", solid, tuple(viol),
                     (translation(0.0, 0.0, SENSOR_BASE_Z),), split_centre=(0.0, 0.0), cuts=tuple(cuts + pads),
                     ring=(r_in, r_out), joint=RING_JOINT(rb, hw.SENSOR_RING_HALF_WIDTH, True), profile=plate, raised=(top,), splice_bar="sunk", bar_t=hw.PLATE_T,
                     joints=joints, body="shank", keepouts=tuple(mount_keepouts(rec)),
@@ -245,11 +300,11 @@ def _wire_exit_points(rec, m):
 
 def module_mount_points(rec):
     """[(name, xy)] of the three M4 mounts of each sensor module on the Turmell-Meter base (shank
-    frame): on MODULE_MOUNT_R about the module centre, 60 deg from each wire exit."""
+    frame): on COLUMN_SCREW_R about the module centre (its column), 60 deg from each wire exit."""
     out = []
     for m, c in enumerate(np.asarray(meter_layout(rec).sensor.module_centers)[:, :2]):
         for w, p in enumerate(_wire_exit_points(rec, m)):
-            out.append((f"module {'ABC'[m]} mount {w + 1}", g.polar(c, hw.MODULE_MOUNT_R, polar_angle(np.asarray(p) - c) + 60.0)))
+            out.append((f"module {'ABC'[m]} mount {w + 1}", g.polar(c, COLUMN_SCREW_R, polar_angle(np.asarray(p) - c) + 60.0)))
     return out
 
 
@@ -381,23 +436,83 @@ def _plate(outline, cuts, t):
     return plate_solid(outline, cuts, t)
 
 
+def wire_travel(rec, config="fixed"):
+    """(shortest, longest) wire length, mm, over the design's ROM (9 x 9 grid) with the meter as built."""
+    s = built_sensor(rec, config)
+    L = sensing.wire_lengths_over(s, rec.tc.twist, rec.st.twist, rec.rom_deg, 9, offset=(0.0, 0.0, EXIT_PLANE_Z))
+    return float(L.min()), float(L.max())
+
+
+@per_record
+def wire_sensor(rec):
+    """(the draw-wire sensor row chosen for the design's wires, reasons the others were passed over, (shortest,
+    longest) wire over the ROM of either ring set): :func:`designtool.mechanism.sensing.choose_wire_sensor`."""
+    lo = min(wire_travel(rec, c)[0] for c in CONFIGS)
+    hi = max(wire_travel(rec, c)[1] for c in CONFIGS)
+    part, why = sensing.choose_wire_sensor(hi)
+    return part, tuple(why), (lo, hi)
+
+
+def exit_u_mm(rec):
+    """The chosen sensor's wire exit from its housing's side (the drawing's "Dimension X" of its range)."""
+    part = wire_sensor(rec)[0]
+    rng = None if part is None or part.range_mm is None else int(round(part.range_mm))
+    return SENSOR.exit_u_mm.get(rng, max(SENSOR.exit_u_mm.values()))
+
+
+def module_screws(rec):
+    """[(k, hole k, xy)] of the sensors' M2.5 screws in a module (module frame)."""
+    plan = module_plan(rec)
+    return [(k, i, plan.seat_point(k, u, v)) for k in range(3) for i, (u, v) in enumerate(SENSOR.holes_uv_mm)]
+
+
+sensor_screw, sensor_screws_bought = MM.sensor_screw, MM.sensor_screws_bought
+
+
 def sensor_module(rec):
-    """Draw-wire module housing (print 3): cup with the three wire exits on the module radius."""
+    """Draw-wire sensor module (print 3), made from the sensor's drawing (:data:`SENSOR`): three pockets round
+    the housings' outlines (clearance ``POCKET_CLEAR_MM``) on a floor, each sensor standing on its wire face with
+    its wire out through the floor's exit hole (the module's wire exit, on the module radius) and held by four
+    ISO 4762 M2.5 screws from under the floor into its spacer nuts; a central column hung on the sensor base by
+    three M4 screws (nut windows under the column's top). Part frame: z = 0 the floor's underside."""
     rm = rec.radii.sensor_module
-    r_cav = rm + 5.0
-    r_out = r_cav + hw.MODULE_WALL
-    solid = g.cylinder(r_out, hw.MODULE_HEIGHT, (0, 0), 0.0, hw.SEGMENTS_LARGE) - g.cylinder(
-        r_cav, hw.MODULE_HEIGHT, (0, 0), hw.MODULE_FLOOR, hw.SEGMENTS_LARGE)
-    cuts = [g.hole(f"wire exit {w + 1}", g.polar((0, 0), rm, 120.0 * w), hw.WIRE_EXIT_D) for w in range(3)]
-    cuts += [g.hole(f"mount {w + 1}", g.polar((0, 0), hw.MODULE_MOUNT_R, 120.0 * w + 60), hw.M4.clearance_d) for w in range(3)]
-    viol = g.pair_violations("sensor_module", cuts)
-    if r_cav - rm - hw.WIRE_EXIT_D / 2 < 0:
-        viol.append("sensor_module: wire exits outside the cavity floor")
-    solid = cut_all(solid, cuts, -1, hw.MODULE_FLOOR + 2)
-    z = SENSOR_BASE_Z - MODULE_SPACER_MM  # the floor's outer face against the spacers, the cup open downward
-    pl = tuple(translation(c[0], c[1], z, polar_angle(c[:2]) + 180.0) @ FLIP_X for c in np.asarray(meter_layout(rec).sensor.module_centers))
-    return PartSpec("sensor_module", "draw-wire module housing, hung floor up under the Turmell-Meter base (print 3)", solid,
-                    tuple(viol), pl, quantity=3, body="shank")
+    plan = module_plan(rec)
+    viol = []
+    if wire_sensor(rec)[0] is None or not wire_sensor(rec)[0].model.startswith(SENSOR.model.split("ASM ")[-1]):
+        viol.append(f"sensor_module: made for the {SENSOR.model} drawing, the chosen sensor is another")
+    pockets, outer = plan.pockets(), plan.outer()
+    for k in range(3):
+        if (outer[k] ^ pockets[(k + 1) % 3]).area() > 1e-6 or (outer[(k + 1) % 3] ^ pockets[k]).area() > 1e-6:
+            viol.append(f"sensor_module: pockets {k + 1} and {(k + 1) % 3 + 1} closer than a wall (module radius {rm:g} mm too small)")
+        if (pockets[k] ^ plan.column()).area() > 1e-6:
+            viol.append(f"sensor_module: pocket {k + 1} reaches the column")
+    column = plan.column()
+    walls = m3.CrossSection.batch_boolean(outer, m3.OpType.Add) - m3.CrossSection.batch_boolean(pockets, m3.OpType.Add)
+    floor = plan.floor()
+    H = MODULE_DEPTH_MM
+    solid = g.prism(floor, MODULE_FLOOR_MM) + g.prism(walls, H - MODULE_FLOOR_MM, MODULE_FLOOR_MM)
+    win_r = hw.M4.washer_d2 / 2 + hw.FIT_MM
+    z_win = H - LUG_T - WINDOW_H
+    windows = [g.stadium_2d(g.polar((0, 0), COLUMN_SCREW_R, 120.0 * w + 60.0), g.polar((0, 0), COLUMN_R + win_r + 1.0, 120.0 * w + 60.0),
+                            win_r) for w in range(3)]
+    # the column, its nut windows cut from it alone (they open between the pockets, the walls stay whole)
+    solid = solid + (g.prism(column, H - MODULE_FLOOR_MM, MODULE_FLOOR_MM)
+                     - g.prism(m3.CrossSection.batch_boolean(windows, m3.OpType.Add), WINDOW_H, z_win))
+    screw = SD.M2_5
+    cuts = [g.hole(f"wire exit {k + 1}", g.polar((0, 0), rm, 120.0 * k), NOZZLE_HOLE_D) for k in range(3)]
+    cuts += [g.hole(f"sensor {k + 1} screw {i + 1}", p, screw.clearance_d, keep_mm=1.0) for k, i, p in module_screws(rec)]
+    mounts = [g.hole(f"mount {w + 1}", g.polar((0, 0), COLUMN_SCREW_R, 120.0 * w + 60.0), hw.M4.clearance_d) for w in range(3)]
+    viol += g.pair_violations("sensor_module", cuts + mounts, min_wall=1.0)
+    L, e = sensor_screw(rec)
+    if L is None:
+        viol.append(f"sensor_module: no stock M2.5 screw engages 1.5 d to {SENSOR.thread_depth_mm:g} mm through a "
+                    f"{MODULE_FLOOR_MM:g} mm floor")
+    solid = cut_all(solid, cuts, -1.0, MODULE_FLOOR_MM + 2.0)
+    solid = cut_all(solid, mounts, -1.0, H + 2.0)
+    pl = tuple(translation(float(c[0]), float(c[1]), EXIT_PLANE_Z, turn) for c, turn in module_placements(rec))
+    return PartSpec("sensor_module", f"draw-wire sensor module: three {SENSOR.model} in pockets on its floor, wires out through "
+                                     "the floor, hung from the Turmell-Meter base by a central column (print 3)", solid,
+                    tuple(viol), pl, quantity=3, body="shank", purchased=sensor_screws_bought(rec))
 
 
 def built_sensor(rec, config="fixed"):
@@ -451,6 +566,14 @@ def platform_ring(rec):
 def reconfigurable_platform_ring(rec):
     spec = _ring.reconfigurable_platform_ring(rec)
     return dataclasses.replace(spec, keepouts=tuple(spec.keepouts) + tuple(ring_arc_keepouts(rec, "reconfigurable")))
+
+
+def shank_base(rec):
+    """The shank base with the meter's four M8 holes, its splits clear of their spacers and nuts."""
+    holes = ring_mount_cuts(rec, rec.pivot_base)
+    spec = _with_holes(_shank.shank_base(rec), holes)
+    return dataclasses.replace(spec, keepouts=tuple(spec.keepouts) + tuple(mount_keepouts(rec, rec.pivot_base[:2])),
+                               violations=tuple(spec.violations) + tuple(g.annulus_violations("shank_base", holes, (0, 0), *spec.ring)))
 
 
 def reconfigurable_base_ring(rec):
