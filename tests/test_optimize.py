@@ -505,3 +505,22 @@ def test_the_lazy_motor_rule_picks_the_move_the_full_scores_pick():
         m, v = free.best_move(moves, {}, 7, np.inf)
         assert m == moves[int(np.argmin(geo))]
     assert rejected >= 3 and found >= 2 and skipped >= 1  # the motor rule decides some moves, some are carried
+
+
+def test_a_manifest_of_the_search_inside_the_screen_reads_back():
+    """``design --optimize --out`` writes the optimiser's counts with ``screened`` (the search inside the parts'
+    screen): ``build --design`` reads it back (the section recomputed from its inputs); a forged count is refused
+    naming the field. Here the screen and the build constraint accept everything (cheap), so counts are made."""
+    from designtool.design import optimize as O
+    from designtool.io.manifest import check_manifest, design_to_doc, verified_doc
+
+    res = O.optimize_design(PatientSpec(sex="female", percentile=50.0), DesignOptions(grid_n=9),
+                            accept=lambda d: True, screen=lambda d: ())
+    fc = res.accept
+    assert fc["screened"] > 0 and fc["offered"] >= 1
+    doc = json.loads(json.dumps(dict(check_manifest(design_to_doc(res.optimum)), optimize=O.result_doc(res))))
+    assert verified_doc(doc)["optimize"]["further_constraint"] == fc
+    bad = json.loads(json.dumps(doc))
+    bad["optimize"]["further_constraint"]["screened"] = -1
+    with pytest.raises(ValueError, match="optimize.further_constraint"):
+        verified_doc(bad)

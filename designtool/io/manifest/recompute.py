@@ -354,9 +354,10 @@ def optimize_section(doc):
         raise ValueError(f"design manifest: optimize.evaluations: must be a count (an integer >= 0), got {_short(evals)}")
     if not _is_num(step) or not 0 < step <= 360:
         raise ValueError(f"design manifest: optimize.hole_step_deg: must be a number in (0, 360] deg, got {_short(step)}")
-    if acc is not None and not (isinstance(acc, dict) and set(acc) == {"offered", "rejected"} and all(
-            isinstance(v, int) and not isinstance(v, bool) and v >= 0 for v in acc.values()) and acc["rejected"] <= acc["offered"]):
-        raise ValueError("design manifest: optimize.further_constraint: must be null or {offered, rejected} counts")
+    if acc is not None and not (isinstance(acc, dict) and set(acc) in ({"offered", "rejected"}, {"offered", "rejected", "screened"})
+                                and all(isinstance(v, int) and not isinstance(v, bool) and v >= 0 for v in acc.values())
+                                and acc["rejected"] <= acc["offered"]):
+        raise ValueError("design manifest: optimize.further_constraint: must be null or {offered, rejected[, screened]} counts")
     spec, opts = design_inputs(doc)
     best = build_design(spec, opts)
     plain = dataclasses.replace(opts, anchor_angles_deg=None,
