@@ -84,6 +84,17 @@ def test_batched_probes_equal_single_queries(plate):
         assert np.array_equal(got, want)
 
 
+def _tube_points(a, b, r, n_axis, n_ring):
+    """Points on the cable from ``a`` to ``b``: its axis (n_axis points) and n_ring lines on its surface (radius r)."""
+    d = (b - a) / np.linalg.norm(b - a)
+    e1 = np.cross(d, [1.0, 0.0, 0.0])
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(d, e1)
+    axis = a + np.linspace(0.0, 1.0, n_axis)[:, None] * (b - a)
+    return np.vstack([axis] + [axis + r * (math.cos(t) * e1 + math.sin(t) * e2)
+                               for t in np.linspace(0, 2 * math.pi, n_ring, endpoint=False)])
+
+
 def test_meter_cable_screen_misses_no_cable_the_meter_base_meets():
     """The optimiser's cheap screen of the cables against the Turmell-Meter's base (``cad.cable_screen``)
     against the base's own mesh: each cable as a tube of its radius + the build's 2 mm clearance over a 5 x 5
@@ -113,14 +124,7 @@ def test_meter_cable_screen_misses_no_cable_the_meter_base_meets():
                 for a2 in np.radians(np.linspace(*rec.rom_deg["subtalar"], 5)):
                     T = mr.MatrixExp6(mr.VecTose3(tw(rec.tc) * a1)) @ mr.MatrixExp6(mr.VecTose3(tw(rec.st) * a2))
                     for i in range(4):
-                        a, b = base[i], T[:3, :3] @ plat[i] + T[:3, 3]
-                        d = (b - a) / np.linalg.norm(b - a)
-                        e1 = np.cross(d, [1.0, 0.0, 0.0])
-                        e1 /= np.linalg.norm(e1)
-                        e2 = np.cross(d, e1)
-                        axis = a + np.linspace(0.0, 1.0, 400)[:, None] * (b - a)
-                        pts = np.vstack([axis] + [axis + r * (math.cos(t) * e1 + math.sin(t) * e2)
-                                                  for t in np.linspace(0, 2 * math.pi, 12, endpoint=False)])
+                        pts = _tube_points(base[i], T[:3, :3] @ plat[i] + T[:3, 3], r, 400, 12)
                         lo, hi = mesh.bounds
                         near = pts[np.all((pts >= lo - 0.1) & (pts <= hi + 0.1), axis=1)]
                         if len(near) and mesh.contains(near).any():
@@ -155,14 +159,7 @@ def _tube_hits(rec, meshes, n=5):
                 for i in range(4):
                     if i + 1 in hit:
                         continue
-                    a, b = base[i], T[:3, :3] @ plat[i] + T[:3, 3]
-                    d = (b - a) / np.linalg.norm(b - a)
-                    e1 = np.cross(d, [1.0, 0.0, 0.0])
-                    e1 /= np.linalg.norm(e1)
-                    e2 = np.cross(d, e1)
-                    axis = a + np.linspace(0.0, 1.0, 300)[:, None] * (b - a)
-                    pts = np.vstack([axis] + [axis + r * (math.cos(t) * e1 + math.sin(t) * e2)
-                                              for t in np.linspace(0, 2 * math.pi, 16, endpoint=False)])
+                    pts = _tube_points(base[i], T[:3, :3] @ plat[i] + T[:3, 3], r, 300, 16)
                     for mesh in meshes:
                         lo, hi = mesh.bounds
                         near = pts[np.all((pts >= lo - 0.1) & (pts <= hi + 0.1), axis=1)]

@@ -226,6 +226,21 @@ def test_printer_option_on_design_and_sizes_is_checked_before_any_work():
     assert r.returncode == 2 and "printer" in r.stderr
 
 
+def _structure_and_gravity(d, n):
+    """On the n x n ROM grid of design ``d``: (t1, t2, A (P, 2, 4) the structure matrix from the layout's moment
+    arms, bg (P, 2) the foot's weight as a load on the two axes (reciprocal product with the spatial twists),
+    the load): the tests' own path to the statics, beside the envelope module's."""
+    L = d.layout
+    t1, t2 = synthesis.rom_grid(d.options.rom_deg, n)
+    A = np.swapaxes(L.moment_arms(t1, t2), -1, -2)
+    load = d.actuation.load
+    c = chain.points_fast(L.tc.twist, L.st.twist, np.asarray(load.foot.com_mm)[None], t1, t2)[:, 0]
+    F = load.foot.mass_kg * 9.81 * np.asarray(load.foot.gravity_dir)
+    X = L.spatial_twists(t1, t2)
+    bg = np.einsum("pji,pi->pj", X[..., :3], np.cross(c, F)) + np.einsum("pji,i->pj", X[..., 3:], F)
+    return t1, t2, A, bg, load
+
+
 def test_rms_tie_break_is_the_least_squares_min_peak_distribution():
     """Where the min-peak distribution is not unique, the reported one is the least-squares one: checked at
     every pose-corner of a coarse grid against scipy (linprog for t*, then SLSQP for min |T|^2 with
@@ -233,14 +248,7 @@ def test_rms_tie_break_is_the_least_squares_min_peak_distribution():
     from scipy.optimize import minimize
 
     d = build_design(PatientSpec(), SMALL)
-    L = d.layout
-    t1, t2 = synthesis.rom_grid(d.options.rom_deg, 7)
-    A = np.swapaxes(L.moment_arms(t1, t2), -1, -2)
-    load = d.actuation.load
-    c = chain.points_fast(L.tc.twist, L.st.twist, np.asarray(load.foot.com_mm)[None], t1, t2)[:, 0]
-    F = load.foot.mass_kg * 9.81 * np.asarray(load.foot.gravity_dir)
-    X = L.spatial_twists(t1, t2)
-    bg = np.einsum("pji,pi->pj", X[..., :3], np.cross(c, F)) + np.einsum("pji,i->pj", X[..., 3:], F)
+    t1, t2, A, bg, load = _structure_and_gravity(d, 7)
     e = d.actuation.envelope
     worst = 0.0
     for p in range(len(A)):
@@ -405,13 +413,7 @@ def independent_motor_demand(d):
 
     L = d.layout
     n = d.options.grid_n
-    t1, t2 = synthesis.rom_grid(d.options.rom_deg, n)
-    A = np.swapaxes(L.moment_arms(t1, t2), -1, -2)
-    load = d.actuation.load
-    c = chain.points_fast(L.tc.twist, L.st.twist, np.asarray(load.foot.com_mm)[None], t1, t2)[:, 0]
-    F = load.foot.mass_kg * 9.81 * np.asarray(load.foot.gravity_dir)
-    X = L.spatial_twists(t1, t2)
-    bg = np.einsum("pji,pi->pj", X[..., :3], np.cross(c, F)) + np.einsum("pji,i->pj", X[..., 3:], F)
+    t1, t2, A, bg, load = _structure_and_gravity(d, n)
     a, s = (1000.0 * v for v in load.therapy_torque_nm)
     o = d.actuation.options
     t_min = o.t_min_n
