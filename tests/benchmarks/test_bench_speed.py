@@ -184,12 +184,14 @@ def test_population_all_checks(trees):
     """100,000 virtual patients against the published size, every check (``sizing.accommodation``), once
     per process (old, new, new, old). The verdicts differ by design since bee94b9 (the women's stature SD 67.9 mm,
     ``motor_capacity`` counted, the maker's torque-speed curve: issues 27 and 30), so both counts are reported and
-    each run must give a share in (0, 1) of the same 100,000 patients (the work timed is the same size)."""
+    each run must give a share in (0, 1) of the same 100,000 patients (the work timed is the same size). The guard
+    is issue 30's own target for this figure (<= 1.25 x with the larger design space: 1.136 x measured at load 10);
+    issue 32's 0.35 x is reported."""
     runs = abba(lambda name: trees[name].script(_POPULATION, 100_000), rounds=1)
     assert all(0.0 < r["share"] < 1.0 for v in runs.values() for r in v)
     old = statistics.mean(r["cpu"] for r in runs["old"])
     new = statistics.mean(r["cpu"] for r in runs["new"])
-    _judge("speed 1e5 patients all checks", old, new, 0.35, guard=1.15, share=runs["new"][0]["share"],
+    _judge("speed 1e5 patients all checks", old, new, 0.35, guard=1.25, share=runs["new"][0]["share"],
            share_old=runs["old"][0]["share"], passed_old=runs["old"][0]["passed"], passed_new=runs["new"][0]["passed"])
 
 
