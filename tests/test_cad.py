@@ -98,14 +98,17 @@ def test_small_bed_180(rec, size):
 
 
 def test_sensor_base_splits_unequally_on_the_180_bed(rec):
-    """The meter's pads stand in three of the cables' four gaps (not 120 deg apart): no equal-sector plan
-    fits the 180 mm bed, so the sensor base alone is cut into unequal sectors. Each cut ray keeps 2 mm
-    from every pad and M8 hole (point-to-ray distance computed here), the sectors cover the ring once,
-    and each piece (split in 2D) lies on the bed less the margin."""
+    """The meter's pads stand in three of the cables' four gaps (not 120 deg apart), so the sensor base may be
+    cut into unequal sectors where no equal-sector plan fits the 180 mm bed (with the WS31C modules placed from
+    the cables the default design has one, k = 5; the unequal planner is asked directly, as ``_split_plans``
+    asks it after the equal plans). Each cut ray keeps 2 mm from every pad and M8 hole (point-to-ray distance
+    computed here), the sectors cover the ring once, and each piece (split in 2D) lies on the bed less the margin."""
+    from designtool.cad import unequal_split as US
+
     pr = printers.get_printer("bed-180")
     s = P.sensor_base(rec)
     xy = B._layers_xy(s.layers)
-    k, cuts, joints = next(B._split_plans(s, pr, xy))
+    k, cuts, joints = next(US.unequal_plans(s, pr, xy, list(s.keepouts)))
     assert isinstance(cuts, tuple) and len(cuts) == k and 2 <= k <= 8
     spans = np.diff(list(cuts) + [cuts[0] + 360.0])
     assert np.all(spans > 0) and spans.sum() == pytest.approx(360.0) and np.ptp(spans) > 1.0  # unequal
@@ -420,7 +423,7 @@ def test_strength_loads_from_the_actuation_section(doc, rec):
     assert B.inputs_hash(rec, pr) == B.inputs_hash(rec, pr, loads=L) != B.inputs_hash(rec, pr, loads=strength.Loads())
 
 
-@pytest.mark.parametrize("height_mm", [1200.0, 2000.0, 2500.0])
+@pytest.mark.parametrize("height_mm", [B.BUILD_HEIGHT_RANGE_MM[0], 2000.0, B.BUILD_HEIGHT_RANGE_MM[1]])
 def test_strength_holds_over_the_height_range(height_mm):
     """The bridge and ring sections grow with the span: the check passes at both ends of the range, under
     the issue-12 acceptance box 5 / 3 N*m (the cited default 10 / 4 N*m overloads the published ring:
@@ -593,7 +596,7 @@ def test_impossible_geometry_lists_every_violation(doc):
 
 def test_height_range_is_what_the_build_serves():
     lo, hi = B.BUILD_HEIGHT_RANGE_MM
-    with pytest.raises(ValueError, match=r"height_mm \(printed parts\).*\[1200, 2500\]"):
+    with pytest.raises(ValueError, match=rf"height_mm \(printed parts\).*\[{lo:.0f}, {hi:.0f}\]"):
         B.build_part_set(record_of(build_design(PatientSpec(height_mm=lo - 1.0))))
     parts = B.build_part_set(record_of(build_design(PatientSpec(height_mm=lo))))
     assert all(p.checks["passed"] for p in parts)
