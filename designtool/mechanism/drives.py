@@ -134,12 +134,17 @@ class Bearing:
     source: str
 
 
+def _sourced_table(cls, filename, path, cols, field):
+    """A sourced CSV as {key: cls(key, numbers..., source)}: ``cols`` the key, the numeric columns, then ``source``."""
+    p = anthropometry._data_dir() / filename if path is None else pathlib.Path(path)
+    return {r[cols[0]]: cls(r[cols[0]], *(anthropometry.number(r, k, p.name) for k in cols[1:-1]), r["source"])
+            for r in anthropometry.read_rows(p, cols, field=field)}
+
+
 @functools.lru_cache(maxsize=None)
 def load_bearings(path=None):
-    p = anthropometry._data_dir() / "bearings.csv" if path is None else pathlib.Path(path)
-    cols = ("name", "bore_mm", "outer_d_mm", "width_mm", "dynamic_load_n", "static_load_n", "source")
-    return {r["name"]: Bearing(r["name"], *(anthropometry.number(r, k, p.name) for k in cols[1:6]), r["source"])
-            for r in anthropometry.read_rows(p, cols, field="bearings")}
+    return _sourced_table(Bearing, "bearings.csv", path, ("name", "bore_mm", "outer_d_mm", "width_mm", "dynamic_load_n",
+                                                           "static_load_n", "source"), "bearings")
 
 
 DRUM_BEARING = "608-2RS"  # two per drum on the M8 axle (docs/actuation.md)
@@ -192,10 +197,8 @@ class CableBend:
 @functools.lru_cache(maxsize=None)
 def load_cable_bend(path=None):
     """``cable_bend.csv`` as {construction: CableBend}."""
-    p = anthropometry._data_dir() / "cable_bend.csv" if path is None else pathlib.Path(path)
-    cols = ("construction", "desirable_min_ratio", "critical_min_ratio", "source")
-    return {r["construction"]: CableBend(r["construction"], *(anthropometry.number(r, k, p.name) for k in cols[1:3]),
-                                         r["source"]) for r in anthropometry.read_rows(p, cols, field="cable bend")}
+    return _sourced_table(CableBend, "cable_bend.csv", path, ("construction", "desirable_min_ratio", "critical_min_ratio",
+                                                               "source"), "cable bend")
 
 
 def tread_ratio(winding_diameter_mm, cable_d_mm):
