@@ -4,6 +4,40 @@ from __future__ import annotations
 
 import numpy as np
 
+# The checks table: id -> (plain-language name, unit, how the value must compare with the limit).
+# Directions from designtool.design.build_design / load_checks. The app (ui/texts.py) and the CLI
+# print these same words.
+CHECK_TEXT = {
+    "force_closure": ("cables can hold any joint moment", "share of ROM", ">="),
+    "equal_neutral_lengths": ("four cables equally long at rest", "mm spread", "<"),
+    "no_singularity": ("no pose where a joint goes slack", "poses", "<="),
+    "clearance": ("cables clear of the leg", "mm", ">="),
+    "coronal_arc_covers_rom": ("ankle can turn through the ROM", "deg", ">="),
+    "stroke_within_limits": ("cable travel within the actuators' stroke", "mm", "<="),
+    "therapy_envelope": ("cable tension for the therapy torques", "N", "<="),
+    "cable_strength": ("cable strong enough", "N", ">="),
+    "foot_length_in_slider": ("foot fits the platform slider", "mm", "<="),
+    "motor_capacity": ("the chosen motor's peak torque", "N m", "<="),
+}
+
+# Motion program checks (designtool.mechanism.program._checks): id -> (in words, unit, direction)
+PROGRAM_CHECK_TEXT = {
+    "inside_rom": ("every pose inside the design's range of motion", "deg beyond the ROM", "<="),
+    "motor_speed": ("motor fast enough", "rpm", "<="),
+    "motor_torque": ("motor torque within its peak rating", "N m", "<="),
+    "tension_bounds": ("cable tensions within the cable limit", "N", "<="),
+    "joint_reaction": ("ankle joint reaction force", "N", "<="),
+    "drum_capacity": ("cable length within the drum's range", "mm beyond the drum", "<="),
+}
+
+
+def check_line(c, table) -> str:
+    """One check in words for the terminal: 'pass  therapy_envelope  cable tension for the therapy torques:
+    147.6 N (must be <= 150)'; the id stays for grep and scripts."""
+    plain, unit, direction = table.get(c.name, (c.name.replace("_", " "), "", ""))
+    must = f"must be {direction} {c.limit:.4g}" if direction else f"limit {c.limit:.4g}"
+    return f"{'pass' if c.passed else 'FAIL'}  {c.name}  {plain}: {c.value:.4g}{' ' + unit if unit else ''} ({must})"
+
 
 def _fmt(v, nd=3):
     return "(" + ", ".join(f"{x:.{nd}f}" for x in np.asarray(v, float)) + ")"
@@ -57,7 +91,7 @@ def design_text(d):
                      f"{d.min_lengths_mm[i]:7.2f}  {d.max_lengths_mm[i]:7.2f}  {stroke[i]:6.2f}")
     lines.append(f"  coronal arc {d.coronal.arc_deg:.1f} deg, min clearance {d.clearance.min_clearance_mm:.1f} mm")
     for c in d.checks:
-        lines.append(f"  [{'pass' if c.passed else 'FAIL'}] {c.name}: {c.value:.4g} (limit {c.limit:.4g})")
+        lines.append("  " + check_line(c, CHECK_TEXT))
     lines += ["", actuation_text(d.actuation)]
     return "\n".join(lines)
 
@@ -332,7 +366,7 @@ def program_text(prog, design_id):
     s, spec = prog.summary(), prog.spec
     lines = [f"program {spec.exercise} x {spec.reps} on design {design_id} ({prog.motor_name}): "
              f"{s['duration_s']:.2f} s, {s['samples']} samples at {spec.rate_hz:g} Hz"]
-    lines += [f"  {'pass' if c.passed else 'FAIL'}  {c.name}: {c.value:.4g} (limit {c.limit:.4g})" for c in prog.checks]
+    lines += ["  " + check_line(c, PROGRAM_CHECK_TEXT) for c in prog.checks]
     return "\n".join(lines)
 
 

@@ -12,22 +12,10 @@ import zipfile
 
 import numpy as np
 
+from ..io.report import CHECK_TEXT, PROGRAM_CHECK_TEXT  # noqa: F401  (one home: the CLI prints the same words)
+
 ZIP_DATE = (1980, 1, 1, 0, 0, 0)  # fixed member dates: the same design gives a byte-identical zip
 
-# The checks table: id -> (plain-language name, unit, how the value must compare with the limit).
-# Directions from designtool.design.build_design / load_checks.
-CHECK_TEXT = {
-    "force_closure": ("cables can hold any joint moment", "share of ROM", ">="),
-    "equal_neutral_lengths": ("four cables equally long at rest", "mm spread", "<"),
-    "no_singularity": ("no pose where a joint goes slack", "poses", "<="),
-    "clearance": ("cables clear of the leg", "mm", ">="),
-    "coronal_arc_covers_rom": ("ankle can turn through the ROM", "deg", ">="),
-    "stroke_within_limits": ("cable travel within the actuators' stroke", "mm", "<="),
-    "therapy_envelope": ("cable tension for the therapy torques", "N", "<="),
-    "cable_strength": ("cable strong enough", "N", ">="),
-    "foot_length_in_slider": ("foot fits the platform slider", "mm", "<="),
-    "motor_capacity": ("the chosen motor's peak torque", "N m", "<="),
-}
 DIRECTION_TEXT = {">=": "&ge;", "<=": "&le;", "<": "&lt;", ">": "&gt;"}
 
 CSS = """
@@ -195,17 +183,6 @@ def compare_html(doc, motors=("", "")) -> str:
             "</table>{}").format(h["required_peak_tension_n"] if h["required_peak_tension_n"] is not None else "",
                                  o["required_peak_tension_n"] if o["required_peak_tension_n"] is not None else "", body,
                                  changed)
-
-
-# Motion program checks (designtool.mechanism.program._checks): id -> (in words, unit, direction)
-PROGRAM_CHECK_TEXT = {
-    "inside_rom": ("every pose inside the design's range of motion", "deg beyond the ROM", "<="),
-    "motor_speed": ("motor fast enough", "rpm", "<="),
-    "motor_torque": ("motor torque within its peak rating", "N m", "<="),
-    "tension_bounds": ("cable tensions within the cable limit", "N", "<="),
-    "joint_reaction": ("ankle joint reaction force", "N", "<="),
-    "drum_capacity": ("cable length within the drum's range", "mm beyond the drum", "<="),
-}
 
 
 def program_html(prog, design_id, download) -> str:
