@@ -58,6 +58,7 @@ _ROWS = np.array([S for S, _ in _CANDIDATES])  # (28, 3) cable indices
 _HIGH = np.array([st for _, st in _CANDIDATES], float)  # (28, 3) 1 = T_i = t, 0 = T_i = t_min
 _OTHER = np.array([next(i for i in range(4) if i not in S) for S, _ in _CANDIDATES])  # (28,) the free cable
 _DET_TOL = 1e-12
+_PAIRS = np.array(list(itertools.combinations(range(8), 2)))  # (28, 2) the edge lines meeting at a vertex
 _FEAS_TOL = 1e-9
 
 
@@ -275,21 +276,18 @@ def least_squares_min_peak(A, b, t_min, peak, T_fallback):
     pk = np.where(np.isfinite(peak), peak, 0.0)
     G = np.concatenate([N, -N], 1)  # (P, 8, 2): G lam <= h
     h = np.concatenate([pk[..., None] - Tp, Tp - t_min], -1)  # (P, K, 8)
-    cands = [np.zeros(Tp.shape[:2] + (2,))]
     g2 = np.einsum("pci,pci->pc", G, G)
-    for j in range(8):  # feet of the perpendiculars
-        gj = G[:, j, :]
-        cands.append(h[..., j, None] / np.where(g2[:, j] > 1e-300, g2[:, j], 1.0)[:, None, None] * gj[:, None, :])
-    for j, k in itertools.combinations(range(8), 2):  # vertices
-        M = G[:, [j, k], :]  # (P, 2, 2)
-        det = M[:, 0, 0] * M[:, 1, 1] - M[:, 0, 1] * M[:, 1, 0]
-        ok = np.abs(det) > 1e-12
-        d = np.where(ok, det, 1.0)
-        hj, hk = h[..., j], h[..., k]
-        l0 = (M[:, 1, 1, None] * hj - M[:, 0, 1, None] * hk) / d[:, None]
-        l1 = (-M[:, 1, 0, None] * hj + M[:, 0, 0, None] * hk) / d[:, None]
-        cands.append(np.where(ok[:, None, None], np.stack([l0, l1], -1), np.nan))
-    L = np.stack(cands, 2)  # (P, K, C, 2)
+    g2 = np.where(g2 > 1e-300, g2, 1.0)
+    feet = h[..., None] / g2[:, None, :, None] * G[:, None, :, :]  # (P, K, 8, 2) feet of the perpendiculars
+    Gj, Gk = G[:, _PAIRS[:, 0], :], G[:, _PAIRS[:, 1], :]  # (P, 28, 2): the vertices' two lines
+    det = Gj[..., 0] * Gk[..., 1] - Gj[..., 1] * Gk[..., 0]
+    ok = np.abs(det) > 1e-12
+    d = np.where(ok, det, 1.0)[:, None, :]
+    hj, hk = h[..., _PAIRS[:, 0]], h[..., _PAIRS[:, 1]]  # (P, K, 28)
+    l0 = (Gk[:, None, :, 1] * hj - Gj[:, None, :, 1] * hk) / d
+    l1 = (-Gk[:, None, :, 0] * hj + Gj[:, None, :, 0] * hk) / d
+    verts = np.where(ok[:, None, :, None], np.stack([l0, l1], -1), np.nan)  # (P, K, 28, 2)
+    L = np.concatenate([np.zeros(Tp.shape[:2] + (1, 2)), feet, verts], 2)  # (P, K, C, 2): origin, feet, vertices
     viol = (L[..., 0, None] * G[:, None, None, :, 0] + L[..., 1, None] * G[:, None, None, :, 1]) - h[:, :, None, :]  # (P, K, C, 8)
     tol = 1e-9 * (np.abs(Tp).max(-1) + abs(t_min) + np.abs(pk) + 1.0)  # (P, K)
     feas = np.all(viol <= tol[..., None, None], -1) & np.all(np.isfinite(L), -1)
