@@ -66,3 +66,20 @@ def test_the_published_size_range_is_the_default_plates_range():
     rec = record_of(build_design())
     lo, hi = P.sole_geometry(rec).foot_range_mm
     assert np.isclose(size.foot_length_min_mm, lo, atol=1e-6) and np.isclose(size.foot_length_max_mm, hi, atol=1e-6)
+
+
+@pytest.mark.parametrize("args", [["--reconfigure"], ["--out", "OUT"]], ids=["reconfigure", "out"])
+def test_a_share_of_built_sizes_counts_only_the_plates_own_travel(tmp_path, args):
+    """Where parts are built (``--out``, or every setting of ``--reconfigure``), a slider travel other than the
+    plates' 40 mm (typed here from docs/parts.md) would count feet the plates cannot take: refused before any
+    work, exit 2, naming the option; nothing written."""
+    import subprocess
+    import sys
+
+    out = tmp_path / "out"
+    argv = [a if a != "OUT" else str(out) for a in args]
+    r = subprocess.run([sys.executable, "-m", "designtool.cli.main", "sizes", "--samples", "20", "--slider-travel-mm", "60",
+                        *argv], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2, r.stderr
+    assert "slider_travel_mm" in r.stderr and "40 mm" in r.stderr and "Traceback" not in r.stderr
+    assert not out.exists()

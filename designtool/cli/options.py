@@ -140,7 +140,8 @@ def add_population(p):
                    help="ROM grid n x n of the checks (2..101; default %(default)s; design default 21)")
     g.add_argument("--anchor-step-deg", type=FINITE, default=RING_HOLE_STEP_DEG, help="ring hole step, deg")
     g.add_argument("--slider-travel-mm", type=FINITE, default=DEFAULT_SLIDER_TRAVEL_MM,
-                   help="platform slider travel of a size, mm (default %(default)s)")
+                   help="platform slider travel of a size, mm (default %(default)s: the printed sole plates' own; another "
+                        "figure is a what-if of the model, refused with --out or --reconfigure)")
 
 
 def add_design(p):
