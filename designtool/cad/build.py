@@ -49,10 +49,11 @@ from . import unequal_split as US
 from .mesh import MESH_CHECKS, bed_fit, check_mesh, footprint_fits, load_stl, plan_fits, pose_checks, print_pose, stl_bytes, wall_checks
 
 ASSEMBLIES = P.CONFIGS
-BUILD_HEIGHT_RANGE_MM = (1380.0, 2500.0)  # heights the part set is built for (below 1280 mm the WS31C modules, a bought
-# sensor of fixed size, find no place on the meter base clear of the cables and the foot; 1280-1370 mm the reconfigurable
-# base eyelet's wall is under 2 mm; below 1200 the shank ring's strap slots and guides collide; tested at the ends), a
-# narrower range than the design's input check (docs/parts.md "Heights")
+BUILD_HEIGHT_RANGE_MM = (1280.0, 2500.0)  # heights the part set is built for: below 1280 mm the WS31C modules, a bought
+# sensor of fixed size, find no place on the meter base clear of the cables and the foot (the base eyelet keeps its 2 mm
+# wall down there: its bolts step out to keep it from the Bowden socket, parts.common.eyelet_footprint); below 1200 the
+# shank ring's strap slots and guides collide; tested at the ends), a narrower range than the design's input check
+# (docs/parts.md "Heights")
 DEFAULT_ASSEMBLY = "fixed"
 
 

@@ -218,10 +218,10 @@ def ring_step_deg(r):
     return synthesis.ring_step_deg(r, synthesis.RING_HOLE_STEP_DEG, hw.M4.clearance_d + hw.MIN_WALL_MM)
 
 
-def post_steps(r, step):
+def post_steps(r, step, hole_d=hw.CABLE_HOLE_D):
     """Hole steps from a post's (or eyelet's) cable hole to each of its two bolts: the fewest that
-    keep the walls (post: counterbore to cable hole; ring: M4 hole to M4 hole)."""
-    need = max(hw.M4.counterbore_d / 2 + hw.CABLE_HOLE_D / 2, hw.M4.clearance_d) + hw.MIN_WALL_MM
+    keep the walls (part: counterbore to its widest hole about the cable, ``hole_d``; ring: M4 hole to M4 hole)."""
+    need = max(hw.M4.counterbore_d / 2 + hole_d / 2, hw.M4.clearance_d) + hw.MIN_WALL_MM
     for n in range(1, 9):
         if chord(r, n * step) >= need:
             return n
@@ -247,11 +247,21 @@ def post_angles(rec, config, ring="platform"):
     return [nearest_position(v, step)[0] for v in a] if config == "reconfigurable" else a
 
 
-def post_footprint(r, a_deg):
-    """Cable hole and the two bolt centres of a post whose cable hole is at angle a on radius r."""
+def post_footprint(r, a_deg, hole_d=hw.CABLE_HOLE_D):
+    """Cable hole and the two bolt centres of a post whose cable hole is at angle a on radius r (``hole_d``: the
+    part's widest hole about the cable, which its counterbores keep the wall to: :func:`post_steps`)."""
     step = ring_step_deg(r)
-    d = post_steps(r, step) * step
+    d = post_steps(r, step, hole_d) * step
     return g.polar((0, 0), r, a_deg), g.polar((0, 0), r, a_deg - d), g.polar((0, 0), r, a_deg + d)
+
+
+EYELET_HOLE_D = hw.BOWDEN_HOLE_D  # a base eyelet's widest hole about the cable: the Bowden socket, beside its counterbores
+
+
+def eyelet_footprint(r, a_deg):
+    """Cable hole and the two bolt centres of a base eyelet (:func:`post_footprint` keeping the wall from its
+    counterbores to its Bowden socket, :data:`EYELET_HOLE_D`: 2 hole steps below about 1390 mm of stature)."""
+    return post_footprint(r, a_deg, EYELET_HOLE_D)
 
 
 def bridge_bolt_angles(r):

@@ -20,7 +20,7 @@ from .. import joints as J
 from .. import sensor_drawings as SD
 from ...mechanism import sensing
 from .common import (ARC_T, CONFIGS, DOWN, POST_BOSS_R, PartSpec, RING_JOINT, SPLICE_KEEP_MM, cut_all,
-                     gap_positions, per_record, platform_ring_t, polar_angle, post_angles, post_footprint, ring_step_deg, stack, translation)
+                     gap_positions, per_record, platform_ring_t, polar_angle, post_angles, post_footprint, eyelet_footprint, ring_step_deg, stack, translation)
 from . import meter_module as MM
 from . import ring as _ring
 from . import shank as _shank
@@ -71,7 +71,7 @@ def mount_points(rec):
     # ... and from a cable: its base eyelet's bolts (one step or more either side, on the reconfigurable ring's hole
     # nearest the cable: half a step off at most) with their bosses, and the mount's washer
     rr = rec.radii.robot_base
-    c0, b1, _ = post_footprint(rr, 0.0)
+    c0, b1, _ = eyelet_footprint(rr, 0.0)
     d_edge = max(8.0, math.degrees((float(np.linalg.norm(b1 - c0)) + POST_BOSS_R + hw.M8.washer_d2 / 2 + 1.0) / r)
                  + ring_step_deg(rr) / 2)
     out = []

@@ -11,7 +11,7 @@ import numpy as np
 from .. import geometry as g
 from .. import hardware as hw
 from .. import joints as J
-from .common import (post_clamp_mm, CONFIGS, DOWN, POST_BOSS_R, PartSpec, RING_JOINT, SPLICE_KEEP_MM, SPLICE_NUT_KEEP_MM, bridge_bolt_angles, bridge_bolts, engraving_marks, plate_solid, platform_ring_t, post_angles, post_footprint, post_steps, ring_anchor_cuts, ring_step_deg, stack, tick_mark, translation)
+from .common import (post_clamp_mm, CONFIGS, DOWN, POST_BOSS_R, PartSpec, RING_JOINT, SPLICE_KEEP_MM, SPLICE_NUT_KEEP_MM, bridge_bolt_angles, bridge_bolts, engraving_marks, plate_solid, platform_ring_t, post_angles, post_footprint, post_steps, EYELET_HOLE_D, eyelet_footprint, ring_anchor_cuts, ring_step_deg, stack, tick_mark, translation)
 
 def platform_ring(rec):
     """Patient-specific platform ring on the robot platform radius, centred on the platform pivot:
@@ -72,7 +72,7 @@ def _reconfigurable_ring(rec, name, r, z, ring):
     r_in, r_out = r - half, r + half
     step = ring_step_deg(r)
     n_pos = int(round(360.0 / step))
-    ps = post_steps(r, step)
+    ps = post_steps(r, step) if ring == "platform" else post_steps(r, step, EYELET_HOLE_D)
     used = {}
     for a, ang in zip(rec.anchors, post_angles(rec, "reconfigurable", ring)):
         k = int(round(ang / step)) % n_pos
@@ -131,7 +131,7 @@ def base_ring_keepouts(rec, config):
     if config == "reconfigurable":
         r = rec.radii.robot_base
         for a, ang in zip(rec.anchors, post_angles(rec, config, "base")):
-            _, b1, b2 = post_footprint(r, ang)
+            _, b1, b2 = eyelet_footprint(r, ang)
             out.append(g.Cut(f"cable {a.cable} base eyelet", tuple(b1), tuple(b2), POST_BOSS_R, SPLICE_NUT_KEEP_MM))
             out += [g.Cut(f"cable {a.cable} eyelet bolt {i + 1} nut", tuple(b), tuple(b), hw.M4.washer_d2 / 2, SPLICE_KEEP_MM)
                     for i, b in enumerate((b1, b2))]
@@ -182,7 +182,7 @@ def base_eyelet(rec):
     """Bowden eyelet for the reconfigurable base ring (print 4): Bowden housing over the cable hole,
     two M4 bolts one hole step either side."""
     r = rec.radii.robot_base
-    c, b1, b2 = post_footprint(r, 0.0)
+    c, b1, b2 = eyelet_footprint(r, 0.0)
     h = hw.BOWDEN_BOSS_H
     solid = g.prism(m3.CrossSection.batch_hull([m3.CrossSection.circle(POST_BOSS_R, 32).translate(list(p)) for p in (b1, b2)]), h)
     solid = solid - g.cylinder(hw.BOWDEN_HOLE_D / 2, h + 2, c, 2.5) - g.cylinder(hw.CABLE_HOLE_D / 2, h + 2, c, -1.0)
@@ -194,7 +194,7 @@ def base_eyelet(rec):
     pl = tuple(translation(*(np.asarray(g.polar(p[:2], r, ang))), hw.PLATE_T, ang) for ang in angs)
     joints = []
     for a, ang in zip(rec.anchors, angs):
-        _, e1, e2 = post_footprint(r, ang)
+        _, e1, e2 = eyelet_footprint(r, ang)
         for i, b in enumerate((e1, e2)):
             xy = np.asarray(p[:2]) + b
             joints.append(J.joint("base eyelets to the base ring", f"cable {a.cable} eyelet bolt {i + 1}", "M4", "socket",
