@@ -255,6 +255,10 @@ def post_footprint(r, a_deg, hole_d=hw.CABLE_HOLE_D):
     return g.polar((0, 0), r, a_deg), g.polar((0, 0), r, a_deg - d), g.polar((0, 0), r, a_deg + d)
 
 
+EYELET_WALL_MM = hw.MIN_WALL_MM + 0.5  # wall round a base eyelet's counterbores: it carries the Bowden housing's thrust into the
+# ring (compression, not the post's bending), so the printable minimum and a half millimetre for the facets; kept slim so
+# that a meter mount's M8 washer clears an eyelet stepped out to 2 hole steps (at 1280 mm: 0.7 mm)
+EYELET_BOSS_R = hw.M4.counterbore_d / 2 + EYELET_WALL_MM
 EYELET_HOLE_D = hw.BOWDEN_HOLE_D  # a base eyelet's widest hole about the cable: the Bowden socket, beside its counterbores
 
 

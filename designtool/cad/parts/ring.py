@@ -11,7 +11,7 @@ import numpy as np
 from .. import geometry as g
 from .. import hardware as hw
 from .. import joints as J
-from .common import (post_clamp_mm, CONFIGS, DOWN, POST_BOSS_R, PartSpec, RING_JOINT, SPLICE_KEEP_MM, SPLICE_NUT_KEEP_MM, bridge_bolt_angles, bridge_bolts, engraving_marks, plate_solid, platform_ring_t, post_angles, post_footprint, post_steps, EYELET_HOLE_D, eyelet_footprint, ring_anchor_cuts, ring_step_deg, stack, tick_mark, translation)
+from .common import (post_clamp_mm, CONFIGS, DOWN, POST_BOSS_R, PartSpec, RING_JOINT, SPLICE_KEEP_MM, SPLICE_NUT_KEEP_MM, bridge_bolt_angles, bridge_bolts, engraving_marks, plate_solid, platform_ring_t, post_angles, post_footprint, post_steps, EYELET_BOSS_R, EYELET_HOLE_D, eyelet_footprint, ring_anchor_cuts, ring_step_deg, stack, tick_mark, translation)
 
 def platform_ring(rec):
     """Patient-specific platform ring on the robot platform radius, centred on the platform pivot:
@@ -184,7 +184,7 @@ def base_eyelet(rec):
     r = rec.radii.robot_base
     c, b1, b2 = eyelet_footprint(r, 0.0)
     h = hw.BOWDEN_BOSS_H
-    solid = g.prism(m3.CrossSection.batch_hull([m3.CrossSection.circle(POST_BOSS_R, 32).translate(list(p)) for p in (b1, b2)]), h)
+    solid = g.prism(m3.CrossSection.batch_hull([m3.CrossSection.circle(EYELET_BOSS_R, 32).translate(list(p)) for p in (b1, b2)]), h)
     solid = solid - g.cylinder(hw.BOWDEN_HOLE_D / 2, h + 2, c, 2.5) - g.cylinder(hw.CABLE_HOLE_D / 2, h + 2, c, -1.0)
     solid = solid - m3.Manifold.batch_boolean([g.cylinder(hw.M4.clearance_d / 2, h + 2, b, -1.0) for b in (b1, b2)], m3.OpType.Add)
     solid = solid - g.counterbores((b1, b2), hw.M4.counterbore_d, h - EYELET_CLAMP_MM, h)
