@@ -218,9 +218,27 @@ def ring_step_deg(r):
     return synthesis.ring_step_deg(r, synthesis.RING_HOLE_STEP_DEG, hw.M4.clearance_d + hw.MIN_WALL_MM)
 
 
-def post_steps(r, step, hole_d=hw.CABLE_HOLE_D):
+@functools.lru_cache(maxsize=None)
+def post_mouth_d():
+    """Diameter of the widest anchor-post mouth the posts' bolt spacing is sized for (``fairlead.bound_mouth``:
+    the bend rule of the reference cable swept through ``fairlead.POST_TURN_BOUND_DEG``), 9.03 mm."""
+    from .fairlead import bound_mouth
+
+    return 2.0 * bound_mouth().top_r_mm
+
+
+@functools.lru_cache(maxsize=None)
+def post_mouth_boss_r():
+    """Radius of the post's boss about its cable hole: the widest mouth (:func:`post_mouth_d`), 2 mm of wall and a
+    half millimetre for the facets (the post's plan: the hull of it and the bolts' bosses)."""
+    return post_mouth_d() / 2 + hw.MIN_WALL_MM + 0.5
+
+
+def post_steps(r, step, hole_d=None):
     """Hole steps from a post's (or eyelet's) cable hole to each of its two bolts: the fewest that
-    keep the walls (part: counterbore to its widest hole about the cable, ``hole_d``; ring: M4 hole to M4 hole)."""
+    keep the walls (part: counterbore to its widest hole about the cable, ``hole_d``, by default the anchor post's
+    mouth, :func:`post_mouth_d`; ring: M4 hole to M4 hole)."""
+    hole_d = post_mouth_d() if hole_d is None else hole_d
     need = max(hw.M4.counterbore_d / 2 + hole_d / 2, hw.M4.clearance_d) + hw.MIN_WALL_MM
     for n in range(1, 9):
         if chord(r, n * step) >= need:
@@ -247,7 +265,7 @@ def post_angles(rec, config, ring="platform"):
     return [nearest_position(v, step)[0] for v in a] if config == "reconfigurable" else a
 
 
-def post_footprint(r, a_deg, hole_d=hw.CABLE_HOLE_D):
+def post_footprint(r, a_deg, hole_d=None):
     """Cable hole and the two bolt centres of a post whose cable hole is at angle a on radius r (``hole_d``: the
     part's widest hole about the cable, which its counterbores keep the wall to: :func:`post_steps`)."""
     step = ring_step_deg(r)

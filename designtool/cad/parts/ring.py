@@ -11,7 +11,8 @@ import numpy as np
 from .. import geometry as g
 from .. import hardware as hw
 from .. import joints as J
-from .common import (post_clamp_mm, CONFIGS, DOWN, POST_BOSS_R, PartSpec, RING_JOINT, SPLICE_KEEP_MM, SPLICE_NUT_KEEP_MM, bridge_bolt_angles, bridge_bolts, engraving_marks, plate_solid, platform_ring_t, post_angles, post_footprint, post_steps, EYELET_BOSS_R, EYELET_HOLE_D, eyelet_footprint, ring_anchor_cuts, ring_step_deg, stack, tick_mark, translation)
+from . import fairlead as FL
+from .common import (post_clamp_mm, post_mouth_boss_r, CONFIGS, DOWN, POST_BOSS_R, PartSpec, RING_JOINT, SPLICE_KEEP_MM, SPLICE_NUT_KEEP_MM, bridge_bolt_angles, bridge_bolts, engraving_marks, plate_solid, platform_ring_t, post_angles, post_footprint, post_steps, EYELET_BOSS_R, EYELET_HOLE_D, eyelet_footprint, ring_anchor_cuts, ring_step_deg, stack, tick_mark, translation)
 
 def platform_ring(rec):
     """Patient-specific platform ring on the robot platform radius, centred on the platform pivot:
@@ -39,8 +40,9 @@ def platform_ring_keepouts(rec, config):
     under = hw.M4.washer_d2 / 2
     out = []
     for a, ang in zip(rec.anchors, post_angles(rec, config, "platform")):
-        _, b1, b2 = post_footprint(r, ang)
+        c, b1, b2 = post_footprint(r, ang)
         out.append(g.Cut(f"cable {a.cable} anchor post", tuple(b1), tuple(b2), POST_BOSS_R, SPLICE_NUT_KEEP_MM))
+        out.append(g.Cut(f"cable {a.cable} anchor post mouth", tuple(c), tuple(c), post_mouth_boss_r(), SPLICE_NUT_KEEP_MM))
         out += [g.Cut(f"cable {a.cable} post bolt {i + 1} nut", tuple(b), tuple(b), under, SPLICE_KEEP_MM) for i, b in enumerate((b1, b2))]
     r_in = r - hw.RING_HALF_WIDTH - 6.0
     end = bridge_half_length(r)
@@ -147,16 +149,24 @@ def anchor_post(rec):
     s = stack(rec)
     c, b1, b2 = post_footprint(r, 0.0)
     h = s.post_h
-    solid = g.prism(m3.CrossSection.batch_hull([m3.CrossSection.circle(POST_BOSS_R, 32).translate(list(p)) for p in (b1, b2)]), h)
-    solid = solid - g.cylinder(hw.CABLE_HOLE_D / 2, h + 2, c, -1.0)
+    bosses = [m3.CrossSection.circle(POST_BOSS_R, 32).translate(list(p)) for p in (b1, b2)]
+    solid = g.prism(m3.CrossSection.batch_hull(bosses + [m3.CrossSection.circle(post_mouth_boss_r(), 64).translate(list(c))]), h)
+    mouth = FL.post_mouth(rec)
+    solid = solid - FL.cavity(mouth, c, h)
     solid = solid - m3.Manifold.batch_boolean([g.cylinder(hw.M4.clearance_d / 2, h + 2, b, -1.0) for b in (b1, b2)], m3.OpType.Add)
     clamp = post_clamp_mm(rec)
     solid = solid - g.counterbores((b1, b2), hw.M4.counterbore_d, h - clamp, h)
     solid = solid.translate([-c[0], 0.0, 0.0])  # part frame: cable hole on the z axis
     viol = []
-    wall = float(np.linalg.norm(np.asarray(c) - b1)) - hw.M4.counterbore_d / 2 - hw.CABLE_HOLE_D / 2
+    wall = float(np.linalg.norm(np.asarray(c) - b1)) - hw.M4.counterbore_d / 2 - mouth.top_r_mm
     if wall < hw.MIN_WALL_MM:
-        viol.append(f"anchor_post: cable hole and counterbore leave {wall:.2f} mm (min {hw.MIN_WALL_MM} mm)")
+        viol.append(f"anchor_post: the cable's fairlead mouth ({mouth.cable}, tread radius {mouth.tread_r_mm:.1f} mm over "
+                    f"{mouth.sweep_deg:.1f} deg, top radius {mouth.top_r_mm:.2f} mm) and a counterbore leave {wall:.2f} mm "
+                    f"(min {hw.MIN_WALL_MM} mm)")
+    out_wall = post_mouth_boss_r() - mouth.top_r_mm
+    if out_wall < hw.MIN_WALL_MM:
+        viol.append(f"anchor_post: the cable's fairlead mouth (top radius {mouth.top_r_mm:.2f} mm) leaves {out_wall:.2f} mm to "
+                    f"the post's side (min {hw.MIN_WALL_MM} mm)")
     placements = {}
     for config in CONFIGS:
         ring_p = rec.pivot_platform

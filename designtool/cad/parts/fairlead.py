@@ -1,0 +1,126 @@
+"""The anchor post's fairlead: the radiused mouth where the cable turns out of the post's hole toward its base
+eyelet (issue 27; docs/actuation.md section 4, docs/parts.md "Anchor post"). The mouth is the cable maker's bend
+rule (``mechanism.drives.fairlead``: tread radius ``D / 2 = critical x d / 2``, Loos & Co.) revolved about the
+hole: a torus tangent to the hole's wall, swept through the largest turn the cable makes over the ROM (every
+cable, both configurations, the posts being one part) and a margin, so that the cable leaves it tangent to the
+radiused surface at every pose, never over an edge."""
+from __future__ import annotations
+
+import dataclasses
+import functools
+import math
+
+import manifold3d as m3
+import numpy as np
+
+from .. import geometry as g
+from .. import hardware as hw
+from ...core import chain
+from ...mechanism import cables as _cables
+from ...mechanism import drives, synthesis
+from .common import CONFIGS, cable_ends, per_record, post_angles
+
+FAIRLEAD_GRID_N = 21  # ROM grid (n x n poses) over which the cable's exit directions are taken
+FAIRLEAD_MARGIN_DEG = 2.0  # the mouth sweeps this much past the largest exit turn on that grid (a pose between nodes)
+REF_CABLE = "steel-7x7-3/64"  # the cable a mouth is sized for when the design's has no bend figure (or no actuation):
+# the default choice (cables.csv), and the largest tread radius of the 3/64 in rows
+POST_TURN_BOUND_DEG = 35.0  # the largest exit turn the posts' bolt spacing is sized for (measured 29-32 deg over the
+# default ROM for 1280-2500 mm; a larger turn, a wider ROM or a stiffer cable is refused by the post's wall check)
+ARC_STEP_DEG = 1.0  # the mouth's profile: a vertex every degree of the torus (0.29 mm facets at the 16.7 mm tread)
+MOUTH_SEGMENTS = 64  # circular segments of the revolved mouth and hole
+
+
+@dataclasses.dataclass(frozen=True)
+class Mouth:
+    """The post's cable hole (radius ``throat_r_mm``) and its radiused mouth: a torus of tread radius
+    ``tread_r_mm`` tangent to the hole's wall ``length_mm`` below the post's top, swept through ``sweep_deg``
+    (the largest exit turn ``turn_deg`` plus the margin), opening to ``top_r_mm`` at the top."""
+
+    cable: str
+    tread_r_mm: float
+    turn_deg: float
+    sweep_deg: float
+    throat_r_mm: float = hw.CABLE_HOLE_D / 2
+
+    @property
+    def length_mm(self):
+        return self.tread_r_mm * math.sin(math.radians(self.sweep_deg))
+
+    @property
+    def top_r_mm(self):
+        return self.throat_r_mm + self.tread_r_mm * (1.0 - math.cos(math.radians(self.sweep_deg)))
+
+    def profile(self, top_z, bottom_z=-1.0):
+        """(radius, z) of the hole's wall from ``bottom_z`` up to the top: the throat, then the torus a vertex
+        every :data:`ARC_STEP_DEG` (every vertex on the tread circle), ending at the top."""
+        n = max(2, math.ceil(self.sweep_deg / ARC_STEP_DEG))
+        t = np.radians(np.linspace(0.0, self.sweep_deg, n + 1))
+        z0 = top_z - self.length_mm
+        arc = [(self.throat_r_mm + self.tread_r_mm * (1.0 - math.cos(a)), z0 + self.tread_r_mm * math.sin(a)) for a in t]
+        arc[-1] = (arc[-1][0], float(top_z))
+        return [(self.throat_r_mm, float(bottom_z))] + arc
+
+
+def _mouth_cable(rec):
+    """The cable the mouth is sized for: the design's when its construction has a bend figure, else REF_CABLE."""
+    cat = _cables.load_cables()
+    act = rec.actuation
+    name = act.cable_name if act is not None else None
+    c = cat.get(name) if name else None
+    return c if c is not None and drives.fairlead(c) is not None else cat[REF_CABLE]
+
+
+def exit_directions(rec, n=FAIRLEAD_GRID_N):
+    """(k, 3) unit directions of the cables leaving their posts toward the base eyelets over the n x n ROM grid,
+    in the post's frame (x radial out from the platform pivot, y along the ring, z up the hole), every cable and
+    both configurations."""
+    t1, t2 = synthesis.rom_grid(rec.rom_deg, n)
+    Ts = chain.transforms(rec.tc.twist, rec.st.twist, t1, t2).reshape(-1, 4, 4)
+    Rs = Ts[:, :3, :3]
+    out = []
+    for config in CONFIGS:
+        base, plat = cable_ends(rec, config)
+        for i, ang in enumerate(post_angles(rec, config, "platform")):
+            tip = np.einsum("kij,j->ki", Rs, plat[i]) + Ts[:, :3, 3]
+            d = np.einsum("kji,kj->ki", Rs, base[i] - tip)  # in the platform's frame (the post turns with it)
+            a = math.radians(ang)
+            c, s = math.cos(a), math.sin(a)
+            out.append(np.stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1], d[:, 2]], axis=1))
+    v = np.concatenate(out)
+    return v / np.linalg.norm(v, axis=1)[:, None]
+
+
+def exit_turn_deg(rec, n=FAIRLEAD_GRID_N):
+    """The largest angle between the post's hole (its z axis) and the cable leaving it, over the ROM grid."""
+    u = exit_directions(rec, n)
+    return float(np.degrees(np.arccos(np.clip(u[:, 2], -1.0, 1.0))).max())
+
+
+@per_record
+def post_mouth(rec):
+    """The anchor post's :class:`Mouth` for the design: the bend rule of its cable, swept through its largest exit
+    turn over the ROM plus :data:`FAIRLEAD_MARGIN_DEG`."""
+    cable = _mouth_cable(rec)
+    f = drives.fairlead(cable)
+    turn = exit_turn_deg(rec)
+    return Mouth(cable.name, f.tread_r_mm, turn, min(turn + FAIRLEAD_MARGIN_DEG, 89.0))
+
+
+@functools.lru_cache(maxsize=None)
+def bound_mouth():
+    """The mouth the posts' bolt spacing is sized for (``common.post_steps``): REF_CABLE's bend rule swept through
+    :data:`POST_TURN_BOUND_DEG`."""
+    f = drives.fairlead(_cables.load_cables()[REF_CABLE])
+    return Mouth(REF_CABLE, f.tread_r_mm, POST_TURN_BOUND_DEG, POST_TURN_BOUND_DEG)
+
+
+def cavity(mouth, xy, top_z):
+    """The hole and its mouth as one revolved solid about ``xy``, from under the post to above its top (empty within
+    ``geometry.no_solids``)."""
+    if g.solids_off():
+        return m3.Manifold()
+    prof = mouth.profile(top_z)
+    r_top = prof[-1][0]
+    pts = [(0.0, -1.0)] + [(r, z) for r, z in prof] + [(r_top, top_z + 1.0), (0.0, top_z + 1.0)]
+    cs = m3.CrossSection([pts])
+    return m3.Manifold.revolve(cs, MOUTH_SEGMENTS).translate([float(xy[0]), float(xy[1]), 0.0])
