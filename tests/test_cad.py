@@ -20,7 +20,7 @@ import pytest
 import trimesh
 
 from designtool import batch
-from designtool.cad import build as B, geometry as g, hardware as hw, mesh, parts as P, printers, strength
+from designtool.cad import assembly as asm, build as B, geometry as g, hardware as hw, mesh, parts as P, printers, strength
 from designtool.design import DesignOptions, build_design
 from designtool.mechanism import loads as _loads
 from designtool.io.manifest import check_schema, record_from_doc, record_of
@@ -598,8 +598,10 @@ def test_height_range_is_what_the_build_serves():
     lo, hi = B.BUILD_HEIGHT_RANGE_MM
     with pytest.raises(ValueError, match=rf"height_mm \(printed parts\).*\[{lo:.0f}, {hi:.0f}\]"):
         B.build_part_set(record_of(build_design(PatientSpec(height_mm=lo - 1.0))))
-    parts = B.build_part_set(record_of(build_design(PatientSpec(height_mm=lo))))
+    rec = record_of(build_design(PatientSpec(height_mm=lo)))
+    parts = B.build_part_set(rec)
     assert all(p.checks["passed"] for p in parts)
+    assert not asm.assembly_report(rec, parts).failed  # both ring sets assemble at the range's end too
 
 
 def test_batch_skips_and_reports(tmp_path):

@@ -237,7 +237,8 @@ def bends_on(cable, winding_diameter_mm):
 
 
 # -- a radiused exit (fairlead) where the cable turns over an edge ------------------------------------------
-EXIT_TURN_DEG = 30.0  # the platform-end hole: the cable turns over its edge by up to about 30 deg over the ROM
+EXIT_TURN_DEG = 30.0  # the platform-end hole: the cable turns out of it by up to about 30 deg over the default ROM (the post's
+# mouth is swept through the design's own largest turn: cad.parts.fairlead)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -268,8 +269,8 @@ def cable_bend_check(cable, winding_diameter_mm):
     """``cable_bend_radius``: the drum's tread over the cable, ``D / d`` (:func:`tread_ratio`), against the cable
     maker's critical minimum for its construction (``cable_bend.csv``; the desirable minimum in the detail), with
     the smallest drum that passes (:func:`bend_drum_mm`). The drum's exit is straight into the Bowden stop (fleet
-    angle <= 2 deg); the platform-end hole's edge needs the radiused mouth of :func:`fairlead` (the detail names
-    it; the post is not generated with it yet: docs/actuation.md section 4). Reported in the manifest's
+    angle <= 2 deg); the platform-end hole has the radiused mouth of :func:`fairlead`, cut in the anchor post and
+    swept through the design's largest exit turn (``cad.parts.fairlead``; docs/actuation.md section 4). Reported in the manifest's
     ``actuation.cable_bend``; not a design check while every design on the default drum would fail it (same
     section)."""
     from ..core.checks import Check
@@ -282,11 +283,13 @@ def cable_bend_check(cable, winding_diameter_mm):
     if b is None:
         return Check("cable_bend_radius", False, ratio, float("nan"),
                      f"{where}: no cable maker's minimum pulley diameter for {cable.construction} in cable_bend.csv; "
-                     "exits: straight into the Bowden stop, the platform-end hole's edge has no radius")
+                     "exits: straight into the Bowden stop; the anchor post's mouth is radiused for the 7x7 3/64 in "
+                     "cable's figure (cad.parts.fairlead.REF_CABLE), not this cable's")
     f = fairlead(cable)
-    exits = (f"; exits: straight into the Bowden stop (fleet angle <= 2 deg); the platform-end hole's edge needs a "
-             f"radiused mouth of tread radius {f.tread_r_mm:.1f} mm over its {f.turn_deg:g} deg turn (flare "
-             f"{f.flare_mm:.1f} mm over {f.length_mm:.1f} mm), not yet in the post (a plain edge)")
+    exits = (f"; exits: straight into the Bowden stop (fleet angle <= 2 deg); the platform-end hole has a "
+             f"radiused mouth of tread radius {f.tread_r_mm:.1f} mm (over a {f.turn_deg:g} deg turn: flare "
+             f"{f.flare_mm:.1f} mm over {f.length_mm:.1f} mm), cut in the anchor post and swept through the design's "
+             f"largest exit turn over the ROM")
     ok = ratio >= b.critical_min_ratio
     return Check("cable_bend_radius", bool(ok), ratio, b.critical_min_ratio,
                  f"{where} against the maker's critical minimum {b.critical_min_ratio:g}:1 (desirable "

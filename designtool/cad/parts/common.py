@@ -218,13 +218,19 @@ def ring_step_deg(r):
     return synthesis.ring_step_deg(r, synthesis.RING_HOLE_STEP_DEG, hw.M4.clearance_d + hw.MIN_WALL_MM)
 
 
+REF_CABLE = "steel-7x7-3/64"  # the cable an anchor post's mouth is sized for when the design's has no bend figure (or no
+# actuation): the default choice (cables.csv), and the largest tread radius of the 3/64 in rows (parts.fairlead)
+POST_TURN_BOUND_DEG = 35.0  # the largest exit turn the posts' bolt spacing is sized for (measured 30-32 deg over the
+# default ROM for 1280-2500 mm; a larger turn, a wider ROM or a stiffer cable is refused by the post's wall check)
+
+
 @functools.lru_cache(maxsize=None)
 def post_mouth_d():
-    """Diameter of the widest anchor-post mouth the posts' bolt spacing is sized for (``fairlead.bound_mouth``:
-    the bend rule of the reference cable swept through ``fairlead.POST_TURN_BOUND_DEG``), 9.03 mm."""
-    from .fairlead import bound_mouth
+    """Diameter of the widest anchor-post mouth the posts' bolt spacing is sized for (``fairlead.bound_mouth``):
+    the cable hole flared by REF_CABLE's bend rule over POST_TURN_BOUND_DEG (``drives.fairlead``), 9.03 mm."""
+    from ...mechanism import cables, drives
 
-    return 2.0 * bound_mouth().top_r_mm
+    return hw.CABLE_HOLE_D + 2.0 * drives.fairlead(cables.load_cables()[REF_CABLE], POST_TURN_BOUND_DEG).flare_mm
 
 
 @functools.lru_cache(maxsize=None)

@@ -18,14 +18,10 @@ from .. import hardware as hw
 from ...core import chain
 from ...mechanism import cables as _cables
 from ...mechanism import drives, synthesis
-from .common import CONFIGS, cable_ends, per_record, post_angles
+from .common import CONFIGS, POST_TURN_BOUND_DEG, REF_CABLE, cable_ends, per_record, post_angles, post_mouth_d  # noqa: F401
 
 FAIRLEAD_GRID_N = 21  # ROM grid (n x n poses) over which the cable's exit directions are taken
 FAIRLEAD_MARGIN_DEG = 2.0  # the mouth sweeps this much past the largest exit turn on that grid (a pose between nodes)
-REF_CABLE = "steel-7x7-3/64"  # the cable a mouth is sized for when the design's has no bend figure (or no actuation):
-# the default choice (cables.csv), and the largest tread radius of the 3/64 in rows
-POST_TURN_BOUND_DEG = 35.0  # the largest exit turn the posts' bolt spacing is sized for (measured 29-32 deg over the
-# default ROM for 1280-2500 mm; a larger turn, a wider ROM or a stiffer cable is refused by the post's wall check)
 ARC_STEP_DEG = 1.0  # the mouth's profile: a vertex every degree of the torus (0.29 mm facets at the 16.7 mm tread)
 MOUTH_SEGMENTS = 64  # circular segments of the revolved mouth and hole
 
@@ -108,8 +104,8 @@ def post_mouth(rec):
 
 @functools.lru_cache(maxsize=None)
 def bound_mouth():
-    """The mouth the posts' bolt spacing is sized for (``common.post_steps``): REF_CABLE's bend rule swept through
-    :data:`POST_TURN_BOUND_DEG`."""
+    """The mouth the posts' bolt spacing is sized for (``common.post_steps``, ``common.post_mouth_d``): REF_CABLE's
+    bend rule swept through POST_TURN_BOUND_DEG."""
     f = drives.fairlead(_cables.load_cables()[REF_CABLE])
     return Mouth(REF_CABLE, f.tread_r_mm, POST_TURN_BOUND_DEG, POST_TURN_BOUND_DEG)
 

@@ -141,10 +141,11 @@ def base_ring_keepouts(rec, config):
 
 
 def anchor_post(rec):
-    """Anchor post (print 4): stands on the platform ring, two counterbored M4 bolts one hole step
-    either side of its cable hole (no turn about a single bolt); the cable runs up its vertical
-    hole and leaves it at the design's anchor point on the sole plane. The same post serves both
-    rings (the fixed ring drills the same three holes)."""
+    """Anchor post (print 4): stands on the platform ring, two counterbored M4 bolts the fewest hole steps
+    either side of its cable hole that keep 2 mm to its mouth (no turn about a single bolt); the cable runs
+    up its vertical hole and leaves it at the design's anchor point on the sole plane through the radiused
+    mouth of the cable maker's bend rule (:mod:`.fairlead`). The same post serves both rings (the fixed ring
+    drills the same three holes)."""
     r = rec.radii.robot_platform
     s = stack(rec)
     c, b1, b2 = post_footprint(r, 0.0)
