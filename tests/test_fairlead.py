@@ -185,3 +185,26 @@ def test_base_eyelet_keeps_2_mm_from_its_bowden_socket(height_mm):
     assert len(sock) and len(other)
     d = _seg_distance(sock.reshape(-1, 2), other)
     assert d >= WALL_MM, d
+
+
+def test_the_post_with_its_mouth_slices(records, tmp_path):
+    """The default post in its print pose (upright: the mouth widens upward) has no overhang; its top 12 mm, the
+    mouth and the counterbores beside it (the rest of the post is the prism it was), sliced by PrusaSlicer on the
+    MK3S profile: on the bed, filament laid (the whole post slices in about 50 s on a loaded machine, too long
+    for this suite; `designtool build` slices it)."""
+    from designtool.cad import printers, slicer
+
+    if slicer.find() is None:
+        pytest.skip("prusa-slicer not installed")
+    pr = printers.get_printer()
+    solid = P.anchor_post(records["default"]).solid
+    posed, _turn = M.print_pose(g.to_trimesh(solid), pr)
+    assert posed is not None and M.overhang(posed, pr).entries()["supports"] is False
+    (x0, y0, z0), (x1, y1, z1) = solid.bounding_box()[:3], solid.bounding_box()[3:]
+    cut = solid ^ g.box((x0 - 1, y0 - 1, z1 - 12.0), (x1 + 1, y1 + 1, z1 + 1))
+    head, _turn = M.print_pose(g.to_trimesh(cut.translate([0.0, 0.0, -(z1 - 12.0)])), pr)
+    assert head is not None and head.is_watertight
+    f = tmp_path / "anchor_post_head.stl"
+    f.write_bytes(M.stl_bytes(head))
+    r = slicer.slice_stl(f, pr)
+    assert r["ok"] is True and r["on_bed"] and r["filament_g"] > 0, r
