@@ -218,10 +218,34 @@ def ring_step_deg(r):
     return synthesis.ring_step_deg(r, synthesis.RING_HOLE_STEP_DEG, hw.M4.clearance_d + hw.MIN_WALL_MM)
 
 
-def post_steps(r, step):
+REF_CABLE = "steel-7x7-3/64"  # the cable an anchor post's mouth is sized for when the design's has no bend figure (or no
+# actuation): the default choice (cables.csv), and the largest tread radius of the 3/64 in rows (parts.fairlead)
+POST_TURN_BOUND_DEG = 35.0  # the largest exit turn the posts' bolt spacing is sized for (measured 30-32 deg over the
+# default ROM for 1280-2500 mm; a larger turn, a wider ROM or a stiffer cable is refused by the post's wall check)
+
+
+@functools.lru_cache(maxsize=None)
+def post_mouth_d():
+    """Diameter of the widest anchor-post mouth the posts' bolt spacing is sized for (``fairlead.bound_mouth``):
+    the cable hole flared by REF_CABLE's bend rule over POST_TURN_BOUND_DEG (``drives.fairlead``), 9.03 mm."""
+    from ...mechanism import cables, drives
+
+    return hw.CABLE_HOLE_D + 2.0 * drives.fairlead(cables.load_cables()[REF_CABLE], POST_TURN_BOUND_DEG).flare_mm
+
+
+@functools.lru_cache(maxsize=None)
+def post_mouth_boss_r():
+    """Radius of the post's boss about its cable hole: the widest mouth (:func:`post_mouth_d`), 2 mm of wall and a
+    half millimetre for the facets (the post's plan: the hull of it and the bolts' bosses)."""
+    return post_mouth_d() / 2 + hw.MIN_WALL_MM + 0.5
+
+
+def post_steps(r, step, hole_d=None):
     """Hole steps from a post's (or eyelet's) cable hole to each of its two bolts: the fewest that
-    keep the walls (post: counterbore to cable hole; ring: M4 hole to M4 hole)."""
-    need = max(hw.M4.counterbore_d / 2 + hw.CABLE_HOLE_D / 2, hw.M4.clearance_d) + hw.MIN_WALL_MM
+    keep the walls (part: counterbore to its widest hole about the cable, ``hole_d``, by default the anchor post's
+    mouth, :func:`post_mouth_d`; ring: M4 hole to M4 hole)."""
+    hole_d = post_mouth_d() if hole_d is None else hole_d
+    need = max(hw.M4.counterbore_d / 2 + hole_d / 2, hw.M4.clearance_d) + hw.MIN_WALL_MM
     for n in range(1, 9):
         if chord(r, n * step) >= need:
             return n
@@ -247,11 +271,25 @@ def post_angles(rec, config, ring="platform"):
     return [nearest_position(v, step)[0] for v in a] if config == "reconfigurable" else a
 
 
-def post_footprint(r, a_deg):
-    """Cable hole and the two bolt centres of a post whose cable hole is at angle a on radius r."""
+def post_footprint(r, a_deg, hole_d=None):
+    """Cable hole and the two bolt centres of a post whose cable hole is at angle a on radius r (``hole_d``: the
+    part's widest hole about the cable, which its counterbores keep the wall to: :func:`post_steps`)."""
     step = ring_step_deg(r)
-    d = post_steps(r, step) * step
+    d = post_steps(r, step, hole_d) * step
     return g.polar((0, 0), r, a_deg), g.polar((0, 0), r, a_deg - d), g.polar((0, 0), r, a_deg + d)
+
+
+EYELET_WALL_MM = hw.MIN_WALL_MM + 0.5  # wall round a base eyelet's counterbores: it carries the Bowden housing's thrust into the
+# ring (compression, not the post's bending), so the printable minimum and a half millimetre for the facets; kept slim so
+# that a meter mount's M8 washer clears an eyelet stepped out to 2 hole steps (at 1280 mm: 0.7 mm)
+EYELET_BOSS_R = hw.M4.counterbore_d / 2 + EYELET_WALL_MM
+EYELET_HOLE_D = hw.BOWDEN_HOLE_D  # a base eyelet's widest hole about the cable: the Bowden socket, beside its counterbores
+
+
+def eyelet_footprint(r, a_deg):
+    """Cable hole and the two bolt centres of a base eyelet (:func:`post_footprint` keeping the wall from its
+    counterbores to its Bowden socket, :data:`EYELET_HOLE_D`: 2 hole steps below about 1390 mm of stature)."""
+    return post_footprint(r, a_deg, EYELET_HOLE_D)
 
 
 def bridge_bolt_angles(r):

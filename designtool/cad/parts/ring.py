@@ -11,7 +11,8 @@ import numpy as np
 from .. import geometry as g
 from .. import hardware as hw
 from .. import joints as J
-from .common import (post_clamp_mm, CONFIGS, DOWN, POST_BOSS_R, PartSpec, RING_JOINT, SPLICE_KEEP_MM, SPLICE_NUT_KEEP_MM, bridge_bolt_angles, bridge_bolts, engraving_marks, plate_solid, platform_ring_t, post_angles, post_footprint, post_steps, ring_anchor_cuts, ring_step_deg, stack, tick_mark, translation)
+from . import fairlead as FL
+from .common import (post_clamp_mm, post_mouth_boss_r, CONFIGS, DOWN, POST_BOSS_R, PartSpec, RING_JOINT, SPLICE_KEEP_MM, SPLICE_NUT_KEEP_MM, bridge_bolt_angles, bridge_bolts, engraving_marks, plate_solid, platform_ring_t, post_angles, post_footprint, post_steps, EYELET_BOSS_R, EYELET_HOLE_D, eyelet_footprint, ring_anchor_cuts, ring_step_deg, stack, tick_mark, translation)
 
 def platform_ring(rec):
     """Patient-specific platform ring on the robot platform radius, centred on the platform pivot:
@@ -39,8 +40,9 @@ def platform_ring_keepouts(rec, config):
     under = hw.M4.washer_d2 / 2
     out = []
     for a, ang in zip(rec.anchors, post_angles(rec, config, "platform")):
-        _, b1, b2 = post_footprint(r, ang)
+        c, b1, b2 = post_footprint(r, ang)
         out.append(g.Cut(f"cable {a.cable} anchor post", tuple(b1), tuple(b2), POST_BOSS_R, SPLICE_NUT_KEEP_MM))
+        out.append(g.Cut(f"cable {a.cable} anchor post mouth", tuple(c), tuple(c), post_mouth_boss_r(), SPLICE_NUT_KEEP_MM))
         out += [g.Cut(f"cable {a.cable} post bolt {i + 1} nut", tuple(b), tuple(b), under, SPLICE_KEEP_MM) for i, b in enumerate((b1, b2))]
     r_in = r - hw.RING_HALF_WIDTH - 6.0
     end = bridge_half_length(r)
@@ -72,7 +74,7 @@ def _reconfigurable_ring(rec, name, r, z, ring):
     r_in, r_out = r - half, r + half
     step = ring_step_deg(r)
     n_pos = int(round(360.0 / step))
-    ps = post_steps(r, step)
+    ps = post_steps(r, step) if ring == "platform" else post_steps(r, step, EYELET_HOLE_D)
     used = {}
     for a, ang in zip(rec.anchors, post_angles(rec, "reconfigurable", ring)):
         k = int(round(ang / step)) % n_pos
@@ -131,7 +133,7 @@ def base_ring_keepouts(rec, config):
     if config == "reconfigurable":
         r = rec.radii.robot_base
         for a, ang in zip(rec.anchors, post_angles(rec, config, "base")):
-            _, b1, b2 = post_footprint(r, ang)
+            _, b1, b2 = eyelet_footprint(r, ang)
             out.append(g.Cut(f"cable {a.cable} base eyelet", tuple(b1), tuple(b2), POST_BOSS_R, SPLICE_NUT_KEEP_MM))
             out += [g.Cut(f"cable {a.cable} eyelet bolt {i + 1} nut", tuple(b), tuple(b), hw.M4.washer_d2 / 2, SPLICE_KEEP_MM)
                     for i, b in enumerate((b1, b2))]
@@ -139,24 +141,33 @@ def base_ring_keepouts(rec, config):
 
 
 def anchor_post(rec):
-    """Anchor post (print 4): stands on the platform ring, two counterbored M4 bolts one hole step
-    either side of its cable hole (no turn about a single bolt); the cable runs up its vertical
-    hole and leaves it at the design's anchor point on the sole plane. The same post serves both
-    rings (the fixed ring drills the same three holes)."""
+    """Anchor post (print 4): stands on the platform ring, two counterbored M4 bolts the fewest hole steps
+    either side of its cable hole that keep 2 mm to its mouth (no turn about a single bolt); the cable runs
+    up its vertical hole and leaves it at the design's anchor point on the sole plane through the radiused
+    mouth of the cable maker's bend rule (:mod:`.fairlead`). The same post serves both rings (the fixed ring
+    drills the same three holes)."""
     r = rec.radii.robot_platform
     s = stack(rec)
     c, b1, b2 = post_footprint(r, 0.0)
     h = s.post_h
-    solid = g.prism(m3.CrossSection.batch_hull([m3.CrossSection.circle(POST_BOSS_R, 32).translate(list(p)) for p in (b1, b2)]), h)
-    solid = solid - g.cylinder(hw.CABLE_HOLE_D / 2, h + 2, c, -1.0)
+    bosses = [m3.CrossSection.circle(POST_BOSS_R, 32).translate(list(p)) for p in (b1, b2)]
+    solid = g.prism(m3.CrossSection.batch_hull(bosses + [m3.CrossSection.circle(post_mouth_boss_r(), 64).translate(list(c))]), h)
+    mouth = FL.post_mouth(rec)
+    solid = solid - FL.cavity(mouth, c, h)
     solid = solid - m3.Manifold.batch_boolean([g.cylinder(hw.M4.clearance_d / 2, h + 2, b, -1.0) for b in (b1, b2)], m3.OpType.Add)
     clamp = post_clamp_mm(rec)
     solid = solid - g.counterbores((b1, b2), hw.M4.counterbore_d, h - clamp, h)
     solid = solid.translate([-c[0], 0.0, 0.0])  # part frame: cable hole on the z axis
     viol = []
-    wall = float(np.linalg.norm(np.asarray(c) - b1)) - hw.M4.counterbore_d / 2 - hw.CABLE_HOLE_D / 2
+    wall = float(np.linalg.norm(np.asarray(c) - b1)) - hw.M4.counterbore_d / 2 - mouth.top_r_mm
     if wall < hw.MIN_WALL_MM:
-        viol.append(f"anchor_post: cable hole and counterbore leave {wall:.2f} mm (min {hw.MIN_WALL_MM} mm)")
+        viol.append(f"anchor_post: the cable's fairlead mouth ({mouth.cable}, tread radius {mouth.tread_r_mm:.1f} mm over "
+                    f"{mouth.sweep_deg:.1f} deg, top radius {mouth.top_r_mm:.2f} mm) and a counterbore leave {wall:.2f} mm "
+                    f"(min {hw.MIN_WALL_MM} mm)")
+    out_wall = post_mouth_boss_r() - mouth.top_r_mm
+    if out_wall < hw.MIN_WALL_MM:
+        viol.append(f"anchor_post: the cable's fairlead mouth (top radius {mouth.top_r_mm:.2f} mm) leaves {out_wall:.2f} mm to "
+                    f"the post's side (min {hw.MIN_WALL_MM} mm)")
     placements = {}
     for config in CONFIGS:
         ring_p = rec.pivot_platform
@@ -182,9 +193,9 @@ def base_eyelet(rec):
     """Bowden eyelet for the reconfigurable base ring (print 4): Bowden housing over the cable hole,
     two M4 bolts one hole step either side."""
     r = rec.radii.robot_base
-    c, b1, b2 = post_footprint(r, 0.0)
+    c, b1, b2 = eyelet_footprint(r, 0.0)
     h = hw.BOWDEN_BOSS_H
-    solid = g.prism(m3.CrossSection.batch_hull([m3.CrossSection.circle(POST_BOSS_R, 32).translate(list(p)) for p in (b1, b2)]), h)
+    solid = g.prism(m3.CrossSection.batch_hull([m3.CrossSection.circle(EYELET_BOSS_R, 32).translate(list(p)) for p in (b1, b2)]), h)
     solid = solid - g.cylinder(hw.BOWDEN_HOLE_D / 2, h + 2, c, 2.5) - g.cylinder(hw.CABLE_HOLE_D / 2, h + 2, c, -1.0)
     solid = solid - m3.Manifold.batch_boolean([g.cylinder(hw.M4.clearance_d / 2, h + 2, b, -1.0) for b in (b1, b2)], m3.OpType.Add)
     solid = solid - g.counterbores((b1, b2), hw.M4.counterbore_d, h - EYELET_CLAMP_MM, h)
@@ -194,7 +205,7 @@ def base_eyelet(rec):
     pl = tuple(translation(*(np.asarray(g.polar(p[:2], r, ang))), hw.PLATE_T, ang) for ang in angs)
     joints = []
     for a, ang in zip(rec.anchors, angs):
-        _, e1, e2 = post_footprint(r, ang)
+        _, e1, e2 = eyelet_footprint(r, ang)
         for i, b in enumerate((e1, e2)):
             xy = np.asarray(p[:2]) + b
             joints.append(J.joint("base eyelets to the base ring", f"cable {a.cable} eyelet bolt {i + 1}", "M4", "socket",
