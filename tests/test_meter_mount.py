@@ -133,16 +133,18 @@ def _tube_points(a, b, r, n=40, k=8):
 
 def test_cables_clear_every_meter_part_over_the_rom(built):
     """Points of each straight cable, on its axis and on a tube of the cable's radius + 1 mm, against the meter's
-    meshes (ray-parity inside test) over a 5 x 5 ROM grid: the shank-side parts in the shank frame, the marker
-    arcs in the platform frame (the cable moved into it by the inverse PoE)."""
+    meshes (ray-parity inside test, each part on its own: a point inside any part fails) over a 5 x 5 ROM grid:
+    the shank-side parts in the shank frame, the marker arcs in the platform frame (the cable moved into it by
+    the inverse PoE). Only the points in a part's bounding box (+ 1 mm) are tested against that part."""
     name, rec, parts = built
     cable_r = (rec.actuation.cable_diameter_mm if rec.actuation and rec.actuation.cable_diameter_mm else hw.CABLE_D_MM) / 2
     tc, st = rec.rom_deg["talocrural"], rec.rom_deg["subtalar"]
     for config in CONFIGS:
         meshes = [(n, m) for n, m in B.assembly_meshes(parts, config) if _is_meter(n)]
         arc = lambda n: n.split("#")[0].endswith(("_a", "_b", "_c"))  # noqa: E731
-        shank = trimesh.util.concatenate([m for n, m in meshes if not arc(n)])
-        foot = trimesh.util.concatenate([m for n, m in meshes if arc(n)])
+        shank = [(n, m) for n, m in meshes if not arc(n)]
+        foot = [(n, m) for n, m in meshes if arc(n)]
+        assert shank and foot, (name, config, [n for n, _ in meshes])
         base, plat = _anchors(rec, config)
         on_shank, on_foot = [], []
         for a1 in np.linspace(*tc, 5):
@@ -153,10 +155,11 @@ def test_cables_clear_every_meter_part_over_the_rom(built):
                     pts = _tube_points(base[i], T[:3, :3] @ plat[i] + T[:3, 3], cable_r + 1.0)
                     on_shank.append(pts)
                     on_foot.append((Ti[:3, :3] @ pts.T).T + Ti[:3, 3])
-        for mesh, pts in ((shank, np.vstack(on_shank)), (foot, np.vstack(on_foot))):
-            lo, hi = mesh.bounds
-            near = pts[np.all((pts >= lo - 1) & (pts <= hi + 1), axis=1)]
-            assert not len(near) or not mesh.contains(near).any(), (name, config)
+        for group, pts in ((shank, np.vstack(on_shank)), (foot, np.vstack(on_foot))):
+            for n, mesh in group:  # part by part: the parity of a concatenation is even where two parts overlap
+                lo, hi = mesh.bounds
+                near = pts[np.all((pts >= lo - 1) & (pts <= hi + 1), axis=1)]
+                assert not len(near) or not mesh.contains(near).any(), (name, config, n)
 
 
 def test_nothing_of_the_meter_under_the_sole(built):
