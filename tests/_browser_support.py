@@ -8,9 +8,9 @@ ask for a frame at every vsync while the 3D view is shown, drawing nothing (coun
 its animation frames at most every ``FRAME_MS`` (``FRAME_JS``, an init script): the app draws the same
 frames, at most that much later; every check waits for what it reads.
 
-A CLI run that writes no file is run once per test process for the same arguments (``_cli``): the CLI
-gives the same output for the same input (designs are byte-identical on a rerun), so a second run
-could only repeat the first.
+A CLI run that writes no file is run once per test session for the same arguments (``_cli``,
+tests/_cli_support.py): the CLI gives the same output for the same input (designs are byte-identical
+on a rerun), so a second run could only repeat the first.
 """
 import contextlib
 import csv
@@ -27,6 +27,8 @@ import time
 
 import numpy as np
 import pytest
+
+from _cli_support import WRITES, cli as _cli  # noqa: F401 (a run that writes nothing: once per session)
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 NB_DIR = ROOT / "notebooks"
@@ -90,24 +92,6 @@ def _pythonpath():
     ``PYTHONPATH=.`` would find another installed designtool."""
     rest = [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]
     return os.pathsep.join([str(ROOT), *(str(pathlib.Path(p).resolve()) for p in rest)])
-
-
-WRITES = ("--out", "--save-axes", "--mjcf-out", "--patients-out")  # options that name a file or folder to write
-_CLI_RUNS = {}
-
-
-def _cli(*args, cwd=None):
-    """``designtool ARGS`` in a subprocess; a run that writes nothing is made once per process and reused
-    (for the same arguments and the same bytes in every file they name)."""
-    key = None
-    if cwd is None and not any(str(a).split("=", 1)[0] in WRITES for a in args):
-        key = tuple((str(a), pathlib.Path(a).read_bytes() if os.path.isfile(str(a)) else None) for a in args)
-    if key is not None and key in _CLI_RUNS:
-        return _CLI_RUNS[key]
-    r = subprocess.run([sys.executable, "-m", "designtool.cli", *args], capture_output=True, text=True, cwd=cwd)
-    if key is not None:
-        _CLI_RUNS[key] = r
-    return r
 
 
 @pytest.fixture(scope="module")

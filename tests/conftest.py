@@ -17,6 +17,7 @@ sys.path.insert(0, os.path.dirname(__file__))
 def pytest_configure(config):
     """One slice cache for the run (cad/slicer.py), shared by the xdist workers (they inherit the
     environment), removed at the end: the user's own cache is neither read nor filled by the tests.
+    Likewise one memo folder of the CLI runs that write nothing (tests/_cli_support.py).
     Under xdist the files go to the workers longest first (tests/_schedule_support.py), not in xdist's
     order by test count; ``DESIGNTOOL_TEST_DURATIONS=FILE`` writes this run's seconds per file."""
     if hasattr(config, "workerinput"):
@@ -28,10 +29,15 @@ def pytest_configure(config):
                                       "designtool-test-durations")
     if getattr(config.option, "dist", "no") in ("loadfile", "loadscope"):
         config.option.loadscopereorder = False  # keep the order of pytest_collection_modifyitems below
-    if os.environ.get("DESIGNTOOL_SLICE_CACHE"):
-        return
     import tempfile
 
+    import _cli_support
+
+    if not os.environ.get(_cli_support.MEMO_ENV):  # the CLI runs that write nothing, once per session
+        config._cli_memo = tempfile.mkdtemp(prefix="designtool-test-cli-")
+        os.environ[_cli_support.MEMO_ENV] = config._cli_memo
+    if os.environ.get("DESIGNTOOL_SLICE_CACHE"):
+        return
     config._slice_cache = tempfile.mkdtemp(prefix="designtool-test-slices-")
     os.environ["DESIGNTOOL_SLICE_CACHE"] = config._slice_cache
 
@@ -45,12 +51,13 @@ def pytest_collection_modifyitems(config, items):
 
 
 def pytest_unconfigure(config):
-    path = getattr(config, "_slice_cache", None)
-    if path:
-        import shutil
+    import shutil
 
-        shutil.rmtree(path, ignore_errors=True)
-        os.environ.pop("DESIGNTOOL_SLICE_CACHE", None)
+    for attr, env in (("_slice_cache", "DESIGNTOOL_SLICE_CACHE"), ("_cli_memo", "DESIGNTOOL_TEST_CLI_MEMO")):
+        path = getattr(config, attr, None)
+        if path:
+            shutil.rmtree(path, ignore_errors=True)
+            os.environ.pop(env, None)
 
 
 @pytest.fixture(scope="session")

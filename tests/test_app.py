@@ -9,18 +9,14 @@ import os
 import pathlib
 import re
 import subprocess
-import sys
 import time
 import types
 
 import pytest
 
+from _cli_support import cli as _cli  # a run that writes nothing: once per session, shared with the browser tests
+
 ROOT = pathlib.Path(__file__).resolve().parent.parent
-
-
-def _cli(*args, env=None, cwd=None):
-    return subprocess.run([sys.executable, "-m", "designtool.cli", *args], capture_output=True, text=True,
-                          env=env, cwd=cwd)
 
 
 def test_enter_designs_the_text_it_carries(tmp_path):

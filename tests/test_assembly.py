@@ -289,13 +289,22 @@ def test_build_refuses_an_assembly_that_fails(tmp_path, monkeypatch):
 
 def test_an_optimised_design_reads_back_builds_and_assembles(tmp_path):
     """``design --optimize``'s manifest (other radii, holes chosen) is read back whole (recomputed from its
-    inputs, the chosen holes among them), and its parts build and pass every assembly check."""
-    from designtool.batch import optimize_buildable
-    from designtool.io.manifest import design_to_doc, record_from_doc
+    inputs, the chosen holes among them), and its parts build and pass every assembly check. The manifest
+    is the CLI's (``design --optimize --json`` in a fresh process, tests/_cli_support.py: the same run as
+    tests/test_browser*.py compare the app's Optimise with, made once per session)."""
+    import json
 
-    res = optimize_buildable(PatientSpec(sex="female", percentile=50.0))
-    assert res.optimum.passed
-    rec = record_from_doc(design_to_doc(res.optimum))
+    from designtool.io.manifest import record_from_doc
+
+    from _cli_support import cli
+
+    r = cli("design", "--sex", "female", "--percentile", "50", "--optimize", "--json")
+    assert r.returncode == 0, r.stderr
+    doc = json.loads(r.stdout)
+    assert doc.pop("optimize")["optimum"]["passed"] and all(c["passed"] for c in doc["checks"])
+    assert doc["radii_mm"] != json.loads(cli("design", "--sex", "female", "--percentile", "50", "--json").stdout)["radii_mm"]
+    rec = record_from_doc(doc)
+    assert rec.design_id == doc["design_id"]
     parts = B.build_part_set(rec)
     report = A.assembly_report(rec, parts)
     assert not _failed(report), _failed(report)
