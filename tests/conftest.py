@@ -17,7 +17,7 @@ sys.path.insert(0, os.path.dirname(__file__))
 def pytest_configure(config):
     """One slice cache for the run (cad/slicer.py), shared by the xdist workers (they inherit the
     environment), removed at the end: the user's own cache is neither read nor filled by the tests.
-    Likewise one memo folder of the CLI runs that write nothing (tests/_cli_support.py).
+    Likewise one memo folder of pure results (tests/_memo_support.py).
     Under xdist the files go to the workers longest first (tests/_schedule_support.py), not in xdist's
     order by test count; ``DESIGNTOOL_TEST_DURATIONS=FILE`` writes this run's seconds per file."""
     if hasattr(config, "workerinput"):
@@ -31,11 +31,11 @@ def pytest_configure(config):
         config.option.loadscopereorder = False  # keep the order of pytest_collection_modifyitems below
     import tempfile
 
-    import _cli_support
+    import _memo_support
 
-    if not os.environ.get(_cli_support.MEMO_ENV):  # the CLI runs that write nothing, once per session
-        config._cli_memo = tempfile.mkdtemp(prefix="designtool-test-cli-")
-        os.environ[_cli_support.MEMO_ENV] = config._cli_memo
+    if not os.environ.get(_memo_support.MEMO_ENV):  # pure results (CLI runs, part sets), once per session
+        config._memo = tempfile.mkdtemp(prefix="designtool-test-memo-")
+        os.environ[_memo_support.MEMO_ENV] = config._memo
     if os.environ.get("DESIGNTOOL_SLICE_CACHE"):
         return
     config._slice_cache = tempfile.mkdtemp(prefix="designtool-test-slices-")
@@ -53,7 +53,7 @@ def pytest_collection_modifyitems(config, items):
 def pytest_unconfigure(config):
     import shutil
 
-    for attr, env in (("_slice_cache", "DESIGNTOOL_SLICE_CACHE"), ("_cli_memo", "DESIGNTOOL_TEST_CLI_MEMO")):
+    for attr, env in (("_slice_cache", "DESIGNTOOL_SLICE_CACHE"), ("_memo", "DESIGNTOOL_TEST_MEMO")):
         path = getattr(config, attr, None)
         if path:
             shutil.rmtree(path, ignore_errors=True)
@@ -80,7 +80,9 @@ def rec(doc):
 @pytest.fixture(scope="session")
 def default_parts(rec):
     """The default patient's part set on the default printer, built once per session (the CAD and
-    slicing tests share it; a build is the expensive step)."""
+    slicing tests share it; a build is the expensive step), in every test process (tests/_memo_support.py)."""
     from designtool.cad.build import build_part_set
 
-    return build_part_set(rec)
+    import _memo_support
+
+    return _memo_support.memo(("default_parts", rec.design_id), lambda: build_part_set(rec))

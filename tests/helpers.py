@@ -49,18 +49,24 @@ TEN_BUILDS = {  # name: (PatientSpec keywords, printer)
 }
 
 
-_TEN = {}
+def part_set_of(spec_kw, printer=None):
+    """(record, part set) of the patient ``PatientSpec(**spec_kw)`` on ``printer`` (None: the default), built
+    once per test session (tests/_memo_support.py: the other test processes read the pickled result)."""
+    from _memo_support import memo
 
-
-def ten_build(name):
-    """(record, part set) of one of :data:`TEN_BUILDS` (built once per process)."""
-    if name not in _TEN:
+    def build():
         from designtool.cad import build as B
         from designtool.design import build_design
         from designtool.io.manifest import record_of
         from designtool.patient.ankle import PatientSpec
 
-        kw, printer = TEN_BUILDS[name]
-        rec = record_of(build_design(PatientSpec(**kw)))
-        _TEN[name] = (rec, B.build_part_set(rec, printer))
-    return _TEN[name]
+        rec = record_of(build_design(PatientSpec(**spec_kw)))
+        return rec, B.build_part_set(rec, printer)
+
+    return memo(("part_set", tuple(sorted(spec_kw.items())), printer), build)
+
+
+def ten_build(name):
+    """(record, part set) of one of :data:`TEN_BUILDS` (built once per session)."""
+    kw, printer = TEN_BUILDS[name]
+    return part_set_of(kw, printer)

@@ -551,7 +551,10 @@ def test_reload_shuts_the_kernel_down_and_stops_a_build(app):
 @needs_chromium
 def test_clinician_path_timed(app, tmp_path):
     """A new session: patient by sex + percentile, Design, read three values, move a joint, Build,
-    download, open the setup sheet. The times go to ``timings.json`` beside the screenshots."""
+    download, open the setup sheet. The times go to ``timings.json`` beside the screenshots. The patient is
+    the 50th-percentile woman, whose heuristic design fails (the Optimise path a clinician takes): the CLI's
+    ``design --optimize`` of her is the one tests/test_browser_logic.py and tests/test_assembly.py read too
+    (made once per session, tests/_cli_support.py)."""
     page = app.page
     t = {}
     t0 = time.monotonic()
@@ -559,7 +562,7 @@ def test_clinician_path_timed(app, tmp_path):
     page.get_by_role("button", name="Design").wait_for(timeout=T_PAGE_MS)
     t["interactive_s"] = time.monotonic() - t0
     page.get_by_role("button", name="sex + percentile").click()
-    page.locator(".dt-sex select").select_option("male")
+    page.locator(".dt-sex select").select_option("female")
     _set_text(page, ".dt-percentile", "50")
     t1 = time.monotonic()
     page.get_by_role("button", name="Design").click()
@@ -571,7 +574,7 @@ def test_clinician_path_timed(app, tmp_path):
     page.wait_for_selector("table.dt-compare", timeout=T_PAGE_MS)
     page.wait_for_selector(".dt-view canvas", timeout=T_PAGE_MS)
     t["optimise_s"] = time.monotonic() - t4
-    cli = json.loads(_cli("design", "--sex", "male", "--percentile", "50", "--optimize", "--json").stdout)
+    cli = json.loads(_cli("design", "--sex", "female", "--percentile", "50", "--optimize", "--json").stdout)
     table = page.locator("table.dt-compare")
     assert float(table.get_attribute("data-optimum-peak")) == cli["optimize"]["optimum"]["required_peak_tension_n"]
     assert float(table.get_attribute("data-heuristic-peak")) == cli["optimize"]["heuristic"]["required_peak_tension_n"]
@@ -580,7 +583,7 @@ def test_clinician_path_timed(app, tmp_path):
     assert float(table.get_attribute("data-optimum-peak")) < float(table.get_attribute("data-heuristic-peak")) - 1.0
     # issue 31, point 4: the motors (the CLI's heuristic design and its --optimize design), the stroke to 0.01 mm
     # against its limit, the verdicts in words (no check id)
-    heuristic = json.loads(_cli("design", "--sex", "male", "--percentile", "50", "--json").stdout)
+    heuristic = json.loads(_cli("design", "--sex", "female", "--percentile", "50", "--json").stdout)
     row = lambda name: [table.locator(f"tr[data-name='{name}'] td.dt-{k}").inner_text() for k in ("heuristic", "optimum")]  # noqa: E731
     assert row("motor") == [heuristic["actuation"]["motor_choice"]["motor"]["model"],
                             cli["actuation"]["motor_choice"]["motor"]["model"]]
@@ -590,7 +593,7 @@ def test_clinician_path_timed(app, tmp_path):
     found = _axe(page, app.shots, "axe_optimise.json")  # the comparison table, the optimum shown
     assert found == [], f"axe (WCAG 2.0/2.1 A + AA) after Optimise: {found}"
     status = page.locator(".dt-status").inner_text()
-    assert cli["design_id"] in status and "male 50th percentile" in status  # value 1: which design, for whom
+    assert cli["design_id"] in status and "female 50th percentile" in status  # value 1: which design, for whom
     clearance = next(c for c in _checks_in_page(page) if c["name"] == "clearance")
     assert clearance["value"] == next(c for c in cli["checks"] if c["name"] == "clearance")["value"]  # value 2
     _set_slider(page, ".dt-slider-talocrural", "10")
@@ -616,7 +619,7 @@ def test_clinician_path_timed(app, tmp_path):
     sheet_page.close()
     # issue 31, point 8: the sheet of the optimum says so, with the patient and the verdict
     assert "Design: optimised" in sheet_text
-    assert "male 50th percentile" in sheet_text
+    assert "female 50th percentile" in sheet_text
     assert "Verdict: all design checks pass" in sheet_text
     t["total_s"] = time.monotonic() - t0
     t["first_page_interactive_s"] = app.first_load_s

@@ -26,8 +26,10 @@ from designtool.mechanism import loads as _loads
 from designtool.io.manifest import check_schema, record_from_doc, record_of
 from designtool.patient.ankle import PatientSpec
 
-SIZES = {"male_p95": PatientSpec(sex="male", percentile=95.0), "female_p95": PatientSpec(sex="female", percentile=95.0),
-         "female_p5": PatientSpec(sex="female", percentile=5.0), "h2000_left": PatientSpec(height_mm=2000.0, side="left")}
+from helpers import part_set_of
+
+SIZES = {"male_p95": dict(sex="male", percentile=95.0), "female_p95": dict(sex="female", percentile=95.0),
+         "female_p5": dict(sex="female", percentile=5.0), "h2000_left": dict(height_mm=2000.0, side="left")}
 
 
 def stl_vertices(data):
@@ -61,12 +63,9 @@ def built(rec, part_set, tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def sizes():
-    """The four sizes of the issue, each built once (part sets, not written)."""
-    out = {}
-    for k, sp in SIZES.items():
-        r = record_of(build_design(sp))
-        out[k] = (r, B.build_part_set(r))
-    return out
+    """The four sizes of the issue, each built once per session (part sets, not written; tests/helpers.py:
+    three of them are among the ten builds of tests/test_assembly.py)."""
+    return {k: part_set_of(kw) for k, kw in SIZES.items()}
 
 
 # -- bed fit -------------------------------------------------------------------------------------
@@ -88,10 +87,9 @@ def test_written_files_are_on_the_bed(built):
 
 
 @pytest.mark.parametrize("size", ["default", "female_p5", "female_p95"])
-def test_small_bed_180(rec, size):
+def test_small_bed_180(size):
     pr = printers.get_printer("bed-180")
-    r = rec if size == "default" else record_of(build_design(SIZES[size]))
-    parts = B.build_part_set(r, pr)
+    r, parts = part_set_of({} if size == "default" else SIZES[size], "bed-180")  # two are ten builds (helpers.py)
     for p in parts:
         assert_on_bed(p.stl, pr, p.file)
     assert max(p.segments for p in parts) >= 3  # the rings need more pieces than on the 250 x 210 bed
