@@ -66,6 +66,29 @@ def part_set_of(spec_kw, printer=None):
     return memo(("part_set", tuple(sorted(spec_kw.items())), printer), build)
 
 
+def optimised_build(sex, percentile):
+    """(record, part set) of ``designtool design --sex SEX --percentile P --optimize --json``'s optimum (the CLI
+    in a fresh process, tests/_cli_support.py), read back through the strict reader and built; once per session."""
+    from _memo_support import memo
+
+    def build():
+        import json
+
+        from designtool.cad import build as B
+        from designtool.io.manifest import record_from_doc
+
+        from _cli_support import cli
+
+        r = cli("design", "--sex", sex, "--percentile", f"{percentile:g}", "--optimize", "--json")
+        assert r.returncode == 0, r.stderr
+        doc = json.loads(r.stdout)
+        doc.pop("optimize")
+        rec = record_from_doc(doc)
+        return rec, B.build_part_set(rec)
+
+    return memo(("optimised_build", sex, float(percentile)), build)
+
+
 def ten_build(name):
     """(record, part set) of one of :data:`TEN_BUILDS` (built once per session)."""
     kw, printer = TEN_BUILDS[name]

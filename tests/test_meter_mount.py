@@ -20,10 +20,10 @@ from designtool.cad import export as E
 from designtool.cad import hardware as hw
 from designtool.cad.parts import meter as M
 
-from helpers import ten_build
+from helpers import optimised_build, ten_build
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-SIZES = ("default", "female_p5", "male_p95", "h2100_left")
+SIZES = ("default", "female_p5", "male_p95", "h2100_left", "female_p5_optimised")  # issue 28's builds
 CONFIGS = ("fixed", "reconfigurable")
 RINGS = ("shank_base", "reconfigurable_base_ring", "platform_ring", "reconfigurable_platform_ring")
 METER = ("sensor_base", "sensor_module", "sensor_platform", "reconfigurable_sensor_platform")
@@ -35,7 +35,10 @@ def _is_meter(name):
 
 @pytest.fixture(scope="module", params=SIZES)
 def built(request):
-    rec, parts = ten_build(request.param)
+    if request.param == "female_p5_optimised":  # design --optimize's optimum: its cables must clear the meter too
+        rec, parts = optimised_build("female", 5.0)
+    else:
+        rec, parts = ten_build(request.param)
     return request.param, rec, parts
 
 
