@@ -149,6 +149,10 @@ def cmd_design(a):
             printers.get_printer(a.printer)  # a bad printer refused before any work
         res = optimize_buildable(spec, opts, a.printer)  # the parts must build and assemble too
         d = res.optimum
+        if not d.passed:  # why no buildable design passes, and the nearest option
+            from ..batch.advice import advise
+
+            sys.stderr.write(f"designtool: note: {advise(res, spec, opts, a.printer).text()}\n")
         doc = dict(manifest.check_manifest(manifest.design_to_doc(d)), optimize=optimize.result_doc(res))
         text = report.design_text(d) + "\n\n" + report.optimize_text(optimize.result_doc(res))
     else:

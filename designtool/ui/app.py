@@ -469,6 +469,11 @@ class DesignApp:
         if self.design(res.optimum, optimised=True) is None:
             return None
         self.compare.value = compare_html(optimize.result_doc(res), (motor_of(res.heuristic), motor_of(res.optimum)))
+        if not res.optimum.passed:  # the CLI's note: why no buildable design passes, and the nearest option
+            from ..batch.advice import advise
+
+            text = advise(res, patient_spec(self.form(), self.axes_file()), design_options(self.form())).text("Optimise")
+            self.compare.value += f"<p class='dt-hint dt-optimise-advice'>{html.escape(text)}</p>"
         return res
 
     def _show_hover(self, name):
