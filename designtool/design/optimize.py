@@ -169,7 +169,8 @@ def optimize_design(spec: PatientSpec = PatientSpec(), options: DesignOptions = 
         bar = _rank(best)[2] if best is not None and best.passed else np.inf
         if free_results and free_results[0][0] < bar - FREE_PASS_MARGIN_N:
             fq = [c for _, c in free_results] + [c for v, c in free.screened if np.isfinite(v)]
-            b2, r2, t2 = _constrained(free, fq, screen if free_screen is None else free_screen, ok, design_of)
+            b2, r2, t2 = _constrained(free, fq, screen if free_screen is None else free_screen, ok, design_of,
+                                      better_than=best if best is not None and best.passed else None)
             rejected += r2
             tried |= t2
             s.screen_calls += free.screen_calls
@@ -199,9 +200,11 @@ def optimize_design(spec: PatientSpec = PatientSpec(), options: DesignOptions = 
                                                                           "screened": s.screen_calls})
 
 
-def _constrained(s, queue, screen, ok, design_of):
+def _constrained(s, queue, screen, ok, design_of, better_than=None):
     """Step 4 (module doc): the search inside the set ``screen`` accepts (``design_of(candidate)``: its
-    design, built once). Returns (best design or None, rejected by ``accept``, keys offered)."""
+    design, built once). Returns (best design or None, rejected by ``accept``, keys offered). With
+    ``better_than`` (step 5: step 4's optimum) only end points ranked before it are offered to ``accept``
+    (a full build each): the others could not replace it."""
     res = s.opt.radius_resolution_mm
     memo = {}
     bad = set()  # (ring, radius bucket, hole angle) a screen blamed: a candidate with such a hole is not screened
@@ -244,6 +247,8 @@ def _constrained(s, queue, screen, ok, design_of):
             if cur.key(res) not in {p.key(res) for p in points}:
                 points.append(cur)
     points.sort(key=lambda p: _rank(memo[p.key(res)][1]))  # stable: ties keep the starts' order
+    if better_than is not None:
+        points = [p for p in points if _rank(memo[p.key(res)][1]) < _rank(better_than)]
     best, rejected, offered = None, 0, set()
     for cur in points:
         d = memo[cur.key(res)][1]

@@ -76,12 +76,13 @@ def mount_points(rec):
                  + ring_step_deg(rr) / 2)
     out = []
     for k, (mid, gap) in enumerate(gap_positions(ang)):
+        a = np.arange(mid - gap / 2, mid + gap / 2, 0.5)  # the candidates' scores at once (the same float operations)
+        score = np.min([dist(a, mid - gap / 2) - d_edge, dist(a, mid + gap / 2) - d_edge, *(dist(a, m) - d_mod for m in mods),
+                        3.0 * (dist(a, mid) - 6.0), 3.0 * (dist(a, mid + gap / 4) - 4.0), *(dist(a, c) - d_cut for c in lanes)], axis=0)
         best = None
-        for a in np.arange(mid - gap / 2, mid + gap / 2, 0.5):
-            score = min(dist(a, mid - gap / 2) - d_edge, dist(a, mid + gap / 2) - d_edge, *(dist(a, m) - d_mod for m in mods),
-                        3.0 * (dist(a, mid) - 6.0), 3.0 * (dist(a, mid + gap / 4) - 4.0), *(dist(a, c) - d_cut for c in lanes))
-            if best is None or score > best[0] + 1e-9:
-                best = (score, float(a))
+        for i, v in enumerate(score.tolist()):  # the first best, a later one only when better by more than 1e-9
+            if best is None or v > best[0] + 1e-9:
+                best = (v, float(a[i]))
         p = piv + g.polar((0, 0), r, best[1])
         p.setflags(write=False)
         out.append((f"meter mount {k + 1}", p))
@@ -122,10 +123,12 @@ def _blocked(rec):
     radii = np.concatenate([rp + u * (re - rp) for re in (rec.radii.sensor_base - rec.radii.sensor_module,
                                                              rec.radii.sensor_base + rec.radii.sensor_module)])
     step = sensing.LAYOUT_STEP_DEG
-    for a in np.arange(0.0, 360.0, step):
-        c, s_ = math.cos(math.radians(a)), math.sin(math.radians(a))
-        if np.any((x0 <= radii * c) & (radii * c <= x1) & (y0 <= radii * s_) & (radii * s_ <= y1)):
-            out.append((float(a), step * 0.75))
+    grid = np.arange(0.0, 360.0, step)
+    c = np.array([math.cos(math.radians(a)) for a in grid])[:, None]  # every angle at once (math's cos and sin, as before)
+    s_ = np.array([math.sin(math.radians(a)) for a in grid])[:, None]
+    x, y = radii[None, :] * c, radii[None, :] * s_
+    hit = np.any((x0 <= x) & (x <= x1) & (y0 <= y) & (y <= y1), axis=1)
+    out += [(float(a), step * 0.75) for a in grid[hit]]
     return tuple(out)
 
 

@@ -359,7 +359,55 @@ def polar_field(plans):
 def clearances_fast(plans, layers, base_radius_mm, angles_deg, turns_deg, cables=5):
     """:func:`clearances` for the layout's search, over every plan of ``plans`` (a tuple): the sampled
     boundaries of the cables' sweeps looked up (bilinear) in :func:`polar_field`. Within about 1 mm of
-    the exact (the field's cells, the samples' spacing): the chosen layout is checked with the exact."""
+    the exact (the field's cells, the samples' spacing): the chosen layout is checked with the exact.
+    Every (angle, sample) pair within the field's reach is looked up at all turns at once and reduced per
+    (angle, cable) by one sort (the values of :func:`clearances_fast_reference`, the per-turn lookup)."""
+    angles, turns = np.asarray(angles_deg, float), np.asarray(turns_deg, float)
+    out = np.full((len(turns), len(angles), cables), CLEARANCE_CAP_MM)
+    fields = polar_field(tuple(plans))
+    a = np.radians(angles)
+    C = base_radius_mm * np.stack([np.cos(a), np.sin(a)], -1)
+    for field, (X, cab, need) in zip(fields, layers.samples):
+        if not len(X) or not len(angles):
+            continue
+        n_rho, n_psi = field.shape
+        rmax = (n_rho - 1) * FIELD_RHO_MM
+        # only the samples within the field's reach of the circle the module centres stand on (a cheap bound)
+        rs = np.hypot(X[:, 0], X[:, 1])
+        keep = np.flatnonzero(np.abs(rs - base_radius_mm) < rmax)
+        if not len(keep):
+            continue
+        Xk = X[keep]
+        d = Xk[None] - C[:, None]  # (angles, M, 2)
+        rho = np.hypot(d[..., 0], d[..., 1])
+        ai, si = np.nonzero(rho < rmax)
+        if not len(ai):
+            continue
+        g = ai * cables + (cab[keep][si] - 1)  # (angle, cable) group of each pair
+        order = np.argsort(g, kind="stable")
+        ai, si, g = ai[order], si[order], g[order]
+        starts = np.flatnonzero(np.r_[True, g[1:] != g[:-1]])
+        psi0 = np.degrees(np.arctan2(d[ai, si, 1], d[ai, si, 0])) - angles[ai] - 180.0  # module frame before the turn
+        r = rho[ai, si] / FIELD_RHO_MM  # (K,) in cells (map_coordinates' bilinear, mode "nearest")
+        i0 = np.clip(np.floor(r).astype(int), 0, n_rho - 1)
+        i1 = np.minimum(i0 + 1, n_rho - 1)
+        fr = r - i0
+        q = ((psi0[:, None] - turns[None, :]) % 360.0) / FIELD_PSI_DEG  # (K, turns)
+        j0 = np.clip(np.floor(q).astype(int), 0, n_psi - 1)
+        j1 = np.minimum(j0 + 1, n_psi - 1)
+        fq = q - j0
+        I0, I1, w = i0[:, None], i1[:, None], fr[:, None]
+        v = ((1.0 - w) * ((1.0 - fq) * field[I0, j0] + fq * field[I0, j1])
+             + w * ((1.0 - fq) * field[I1, j0] + fq * field[I1, j1])) - need[keep][si][:, None]
+        m = np.minimum.reduceat(v, starts, axis=0)  # (groups, turns)
+        ga, gc = g[starts] // cables, g[starts] % cables
+        out[:, ga, gc] = np.minimum(out[:, ga, gc], m.T)
+    return out
+
+
+def clearances_fast_reference(plans, layers, base_radius_mm, angles_deg, turns_deg, cables=5):
+    """:func:`clearances_fast` turn by turn through ``scipy.ndimage.map_coordinates`` (its first form: the
+    tests compare the two)."""
     from scipy.ndimage import map_coordinates
 
     angles, turns = np.asarray(angles_deg, float), np.asarray(turns_deg, float)
@@ -376,7 +424,7 @@ def clearances_fast(plans, layers, base_radius_mm, angles_deg, turns_deg, cables
         ai, si = np.nonzero(rho < rmax)
         if not len(ai):
             continue
-        psi0 = np.degrees(np.arctan2(d[ai, si, 1], d[ai, si, 0])) - angles[ai] - 180.0  # module frame before the turn
+        psi0 = np.degrees(np.arctan2(d[ai, si, 1], d[ai, si, 0])) - angles[ai] - 180.0
         for t, turn in enumerate(turns):
             psi = (psi0 - turn) % 360.0
             v = map_coordinates(field, [rho[ai, si] / FIELD_RHO_MM, psi / FIELD_PSI_DEG], order=1, mode="nearest") - need[si]
@@ -387,10 +435,30 @@ def clearances_fast(plans, layers, base_radius_mm, angles_deg, turns_deg, cables
 def base_ring_cuts(rec, spec):
     """The cut angles (about the base pivot) of a base ring's first split plan (``geometry.split_plan``; ``spec``: the
     ring as ``ring`` / ``shank`` make it, without the meter) of the fewest segments whose sector's box fits the
-    default printer's bed; () for none."""
+    default printer's bed; () for none. Memoised on everything the plan reads (the ring, its features, keep-outs,
+    joint and the bed): the optimiser's moves of the platform side leave a base ring as it was."""
     from .. import printers
     from .splices import splice_pocket_d
     (X, Y), (r_in, r_out) = printers.get_printer(None).usable_mm, spec.ring
+
+    def cut_key(c):
+        return (c.name, float(c.p0[0]), float(c.p0[1]), float(c.p1[0]), float(c.p1[1]), float(c.r), float(c.keep_mm))
+    key = (float(X), float(Y), float(r_in), float(r_out), tuple(float(v) for v in spec.split_centre),
+           tuple(cut_key(c) for c in spec.cuts), tuple(cut_key(c) for c in spec.keepouts), repr(spec.joint),
+           tuple(spec.through_ok), tuple(float(v) for v in spec.start_candidates), splice_pocket_d(spec))
+    hit = _RING_CUTS.get(key)
+    if hit is None:
+        if len(_RING_CUTS) > 512:
+            _RING_CUTS.clear()
+        hit = _RING_CUTS[key] = _base_ring_cuts(spec, X, Y, r_in, r_out)
+    return hit
+
+
+_RING_CUTS = {}
+
+
+def _base_ring_cuts(spec, X, Y, r_in, r_out):
+    from .splices import splice_pocket_d
     for k in range(2, 9):
         w, h = 2 * r_out * math.sin(math.pi / k), r_out - r_in * math.cos(math.pi / k)
         if not ((w <= X and h <= Y) or (w <= Y and h <= X)):
