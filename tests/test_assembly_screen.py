@@ -208,3 +208,136 @@ def test_meter_module_screen_misses_no_cable_a_module_meets():
     chosen = list(zip(lay.angles_deg, lay.turns_deg))
     assert _tube_hits(rec, [placed(a, t) for a, t in chosen]) == set()
     assert CS.module_screen(rec) == () and all(not screen(a, t) for a, t in chosen)
+
+
+# the woman P50 design of docs/meter.md whose module B meets cable 4 and the sole zone on the sensor base radius
+LOW_WOMAN = ((132.5, 165.0), ((30.0, -155.0, 85.0, -65.0), (25.0, -150.0, 90.0, -70.0)))
+
+
+@pytest.fixture(scope="module")
+def moved():
+    from designtool.cad.parts import meter as M
+    from designtool.design import DesignOptions, build_design
+    from designtool.io.manifest import record_of
+    from designtool.patient.ankle import PatientSpec
+
+    (rp, rb), rows = LOW_WOMAN
+    rec = record_of(build_design(PatientSpec(sex="female", percentile=50), DesignOptions(
+        robot_platform_radius_mm=rp, robot_base_radius_mm=rb, anchor_angles_deg=rows)))
+    return rec, M.meter_layout(rec)
+
+
+def _mesh(solid, T=None):
+    m = solid.to_mesh()
+    mesh = trimesh.Trimesh(np.asarray(m.vert_properties[:, :3], float), np.asarray(m.tri_verts, np.int64))
+    return mesh if T is None else mesh.apply_transform(T)
+
+
+def test_a_module_leaves_the_sensor_base_radius_when_the_cables_need_it(moved):
+    """docs/meter.md, "The module's centre radius": on the sensor base radius no layout of the woman P50 design at
+    r 132.5 / 165 keeps the rule (its layout with every centre there has problems); the layout moves a module
+    outward, within its pad's reach of the base's band, and keeps it. On the meshes, independently of the layout's
+    code: the module part placed at each chosen centre (its own mesh, the meter's turn convention) is clear of every
+    cable tube over the ROM (PoE by modern_robotics, trimesh), none is over the sole plates' plan, the sensor base's
+    mesh holds a pad under each module centre (material on the straight line from the band's centre line to it) and
+    the wire exits the identification reads are holes in the placed modules' floors, on the module radius about
+    their centre."""
+    from designtool.cad import hardware as hw
+    from designtool.cad.parts import foot
+    from designtool.cad.parts import meter as M
+    from designtool.cad.parts import meter_module as MM
+    from designtool.mechanism import sensing
+
+    rec, lay = moved
+    rb = rec.radii.sensor_base
+    plans = tuple(MM.ModulePlan(rec.radii.sensor_module, u) for u in sorted(set(MM.SENSOR.exit_u_mm.values())))
+    layers = M.module_cable_layers(rec)
+    at_rb = sensing.meter_layout(M.arc_radius(rec, "fixed"), rb, rec.radii.sensor_module, 0.0,
+                                 [M.polar_angle(a.base[:2]) for a in rec.anchors], M._blocked(rec),
+                                 clearance=lambda a, t: MM.clearances_fast(plans, layers, rb, a, t), turns_deg=MM.TURNS_DEG)
+    assert at_rb.problems, "on the sensor base radius the layout should fail (else this test shows nothing)"
+    assert not lay.problems, lay.problems
+    radii = np.hypot(*np.asarray(lay.sensor.module_centers)[:, :2].T)
+    reach = rec.radii.sensor_module + hw.MODULE_PAD_R_EXTRA - hw.SENSOR_RING_HALF_WIDTH
+    assert radii.max() > rb + 1.0 and np.all(radii >= rb - 1e-9) and np.all(radii <= rb + reach + 1e-9), radii
+    spec = M.sensor_module(rec)
+    placed = [_mesh(spec.solid, T) for T in spec.placements]
+    for T, c in zip(spec.placements, np.asarray(lay.sensor.module_centers)):
+        assert np.allclose(T[:2, 3], c[:2]), (T[:2, 3], c)
+    assert _tube_hits(rec, placed) == set()
+    # nothing over the sole plates' plan (their outline at the patient's setting)
+    sg, (ox, oy) = foot.sole_geometry(rec), foot.sole_origin(rec)
+    x1 = ox + sg.xf_lo + sg.travel / 2 + sg.Lf
+    for m in placed:
+        v = m.vertices
+        over = (v[:, 0] > ox) & (v[:, 0] < x1) & (np.abs(v[:, 1] - oy) < sg.W / 2)
+        assert not over.any()
+    # the pad joins the band: material of the base on the line from the band's centre line to each module centre
+    base = M.sensor_base(rec)
+    bm = _mesh(base.solid, base.placements[0])
+    z = float(bm.bounds.mean(0)[2])
+    for c, r in zip(np.asarray(lay.sensor.module_centers)[:, :2], radii):
+        u = c / np.linalg.norm(c)
+        line = np.array([[*(u * s), z] for s in np.linspace(rb, r, 7)])
+        assert bm.contains(line).all(), (c, r)
+    # the exits: holes of the placed floors, on the module radius about their centre
+    exits = np.asarray(lay.sensor.wire_exits)
+    assert np.allclose(np.linalg.norm(exits[..., :2] - np.asarray(lay.sensor.module_centers)[:, None, :2], axis=-1),
+                       rec.radii.sensor_module)
+    floors = trimesh.util.concatenate(placed)
+    ex = exits.reshape(-1, 3) + [0.0, 0.0, M.EXIT_PLANE_Z + 1.0]
+    assert not floors.contains(ex).any()
+    ring = np.vstack([ex + [(M.NOZZLE_HOLE_D / 2 + 1.0) * math.cos(a), (M.NOZZLE_HOLE_D / 2 + 1.0) * math.sin(a), 0.0]
+                      for a in np.linspace(0, 2 * math.pi, 8, endpoint=False)])
+    assert floors.contains(ring).mean() > 0.9
+
+
+def test_the_moved_modules_recording_gives_the_patients_axes(moved):
+    """A noise-free recording of the moved meter (wire lengths from the built exits to the built markers, the foot
+    turned about the patient's axes by modern_robotics' PoE) read back by ``meter_data.identify_recording`` gives
+    the patient's two axes (directions within 0.05 deg, points on the lines within 0.05 mm)."""
+    import modern_robotics as mr
+
+    from designtool.cad.parts import meter as M
+    from designtool.mechanism import meter_data
+
+    rec, lay = moved
+    s = M.built_sensor(rec)
+    z = np.array([0.0, 0.0, M.EXIT_PLANE_Z])
+    tw = lambda ax: np.concatenate([ax.omega, ax.nu])  # noqa: E731
+    rows, phases = [], []
+    for joint, ax in (("neutral", None), ("talocrural", rec.tc), ("subtalar", rec.st)):
+        for a in (np.zeros(3) if ax is None else np.radians(np.linspace(-15.0, 15.0, 25))):
+            T = np.eye(4) if ax is None else mr.MatrixExp6(mr.VecTose3(tw(ax) * a))
+            mk = (T[:3, :3] @ (np.asarray(s.markers0) + z).T).T + T[:3, 3] - z
+            rows.append(np.linalg.norm(mk[:, None] - np.asarray(s.wire_exits), axis=-1))
+            phases.append(joint)
+    ident = meter_data.identify_recording(np.array(rows), np.array(phases), s, M.EXIT_PLANE_Z)
+    for est, true in ((ident.talocrural, rec.tc), (ident.subtalar, rec.st)):
+        w = np.asarray(est.omega) * np.sign(float(np.dot(est.omega, true.omega)))
+        assert math.degrees(math.acos(min(1.0, float(np.dot(w, true.omega))))) < 0.05
+        q = np.asarray(true.point) - np.asarray(est.point)
+        assert np.linalg.norm(q - np.dot(q, w) * w) < 0.05
+
+
+def test_fast_layout_lookup_is_the_per_turn_lookup():
+    """``meter_module.clearances_fast`` (all turns at once, one sort per layer) against its first form, turn by turn
+    through scipy's ``map_coordinates`` and ``np.minimum.at``: the same table to rounding on the default design and
+    on the moved design's cables, on centre radii on and off the sensor base radius."""
+    from designtool.cad.parts import meter as M
+    from designtool.cad.parts import meter_module as MM
+    from designtool.design import DesignOptions, build_design
+    from designtool.io.manifest import record_of
+    from designtool.patient.ankle import PatientSpec
+
+    (rp, rb), rows = LOW_WOMAN
+    for rec in (record_of(build_design()), record_of(build_design(PatientSpec(sex="female", percentile=50), DesignOptions(
+            robot_platform_radius_mm=rp, robot_base_radius_mm=rb, anchor_angles_deg=rows)))):
+        plans = tuple(MM.ModulePlan(rec.radii.sensor_module, u) for u in sorted(set(MM.SENSOR.exit_u_mm.values())))
+        layers = M.module_cable_layers(rec)
+        ang, turns = np.arange(0.0, 360.0, 5.0), np.array(MM.TURNS_DEG[::6])
+        for r in (rec.radii.sensor_base, rec.radii.sensor_base + 20.0):
+            a = MM.clearances_fast(plans, layers, r, ang, turns)
+            b = MM.clearances_fast_reference(plans, layers, r, ang, turns)
+            assert a.shape == b.shape and np.abs(a - b).max() < 1e-9
+            assert (a < MM.CLEARANCE_CAP_MM).any()

@@ -35,11 +35,11 @@ def module_screen(rec, n=None, clearance_mm=None):
     plan distance of each cable segment in a module's layer from its polygons)."""
     n = assembly.CABLE_GRID_N if n is None else n
     layers = meter.module_cable_layers(rec, n, _radius(rec, clearance_mm))
-    plan, rb = meter.module_plan(rec), rec.radii.sensor_base
+    plan = meter.module_plan(rec)
     lay = meter.meter_layout(rec)
     hit = set()
-    for a, t in zip(lay.angles_deg, lay.turns_deg):
-        c = MM.clearances(plan, layers, rb, [a], [t])[0, 0, :4]  # the cables (the sole zone after them is the layout's)
+    for k, (a, t) in enumerate(zip(lay.angles_deg, lay.turns_deg)):
+        c = MM.clearances(plan, layers, lay.centre_radius_mm(k), [a], [t])[0, 0, :4]  # the cables (the sole zone after them is the layout's)
         hit |= {int(i) + 1 for i in np.flatnonzero(c < 0.0)}
     return tuple(sorted(hit))
 

@@ -24,7 +24,6 @@ wires each; module m measures marker m (A, B, C). Chain simulated end to end:
 from __future__ import annotations
 
 import dataclasses
-import math
 
 import numpy as np
 
@@ -335,130 +334,9 @@ def accuracy_table(model: AnkleModel, trials=200, noise_mm=DEFAULT_NOISE_MM, sam
             for m, js in rows.items()}
 
 
-# -- the meter's layout on the robot (issue 28; docs/meter.md) --------------------------------
-LAYOUT_STEP_DEG = 0.5  # grid of the module angles searched
-
-
-@dataclasses.dataclass(frozen=True)
-class MeterLayout:
-    """The Turmell-Meter as built on a robot: the module (and marker) angles chosen from the cable
-    angles, the sensor geometry at those angles (markers on the marker plane ``marker_z_mm``), and the
-    least angular distance from a module to a cable (``clearance_deg``)."""
-
-    angles_deg: tuple  # modules A, B, C (= markers A, B, C), shank frame about z
-    sensor: SensorGeometry
-    clearance_deg: float  # least |module angle - cable angle|
-    problems: tuple = ()  # why no layout keeps the rules (empty when it does)
-    turns_deg: tuple = (0.0, 0.0, 0.0)  # each module turned about its centre (exit 1 toward the centre at 0)
-    clearance_mm: float | None = None  # least plan clearance of a module from a cable (the ``clearance`` rule)
-
-
-def sensor_at(platform_radius_mm, base_radius_mm, module_radius_mm, marker_z_mm, angles_deg, platform_centre=(0.0, 0.0),
-              turns_deg=(0.0, 0.0, 0.0)):
-    """A :class:`SensorGeometry` with the modules and markers at ``angles_deg`` (the exits as
-    :func:`designtool.patient.ankle.sensor_geometry`: one wire exit toward the centre, two at
-    +-120 deg from it on the module radius; each module turned by ``turns_deg`` about its centre)."""
-    ang = np.radians(np.asarray(angles_deg, float))
-    ring = np.stack([np.cos(ang), np.sin(ang), np.zeros(3)], -1)
-    markers = platform_radius_mm * ring + np.array([platform_centre[0], platform_centre[1], marker_z_mm])
-    centers = base_radius_mm * ring
-    exits = []
-    for i, a in enumerate(ang):
-        back = a + np.pi + math.radians(turns_deg[i])  # the first exit toward the centre (turned)
-        exits.append([centers[i] + module_radius_mm * np.array([np.cos(back + w), np.sin(back + w), 0.0])
-                      for w in (0.0, 2 * np.pi / 3, -2 * np.pi / 3)])
-    return SensorGeometry(platform_radius_mm, base_radius_mm, module_radius_mm, marker_z_mm, markers, markers.mean(0),
-                          centers, np.asarray(exits))
-
-
-def _ang_dist(a, b):
-    return np.abs((np.asarray(a, float) - np.asarray(b, float) + 180.0) % 360.0 - 180.0)
-
-
-def meter_layout(platform_radius_mm, base_radius_mm, module_radius_mm, marker_z_mm, cable_angles_deg,
-                 blocked_deg=(), min_cable_deg=20.0, min_spread_deg=60.0, platform_centre=(0.0, 0.0),
-                 clearance=None, turns_deg=(0.0,), min_clearance_mm=0.0):
-    """The modules' angles chosen from the cable geometry (docs/meter.md): one module in each of three
-    of the four gaps between the cables (the paper's sizing rule, "the cables must be smaller than the
-    base and platform used by the draw-wire sensors", kept by keeping the meter out of the cables'
-    way), the three at least ``min_spread_deg`` apart, none where ``blocked_deg`` ((centre, half width)
-    pairs: the sole plates above a marker's wire) says. Without ``clearance`` each module stands at the
-    angle farthest from the cables' angles (``min_cable_deg``); with it -- ``clearance(angles (n,), turns
-    (m,)) -> (m, n, cables)`` mm, the module's plan clearance from each cable over the ROM -- at the angle
-    and turn (of ``turns_deg``) farthest from the cables themselves, and ``min_clearance_mm`` is the rule.
-    ``problems`` says why when no choice keeps the rule."""
-    cab = np.sort(np.asarray(cable_angles_deg, float) % 360.0)
-    grid = np.arange(0.0, 360.0, LAYOUT_STEP_DEG)
-    d_cab = np.min(_ang_dist(grid[:, None], cab[None, :]), axis=1)
-    score = d_cab.copy()
-    free = np.ones(len(grid), bool)
-    for c, half in blocked_deg:
-        d = _ang_dist(grid, c)
-        free &= d >= half
-        score = np.where(d < half, -1.0, np.minimum(score, d - half))
-    turns = np.asarray(turns_deg, float)
-    gaps = []
-    for k in range(len(cab)):
-        lo, hi = cab[k], cab[(k + 1) % len(cab)] + (360.0 if k == len(cab) - 1 else 0.0)
-        inside = ((grid - lo) % 360.0 < hi - lo)
-        if clearance is None:
-            if inside.any() and score[inside].max() >= 0:
-                i = np.flatnonzero(inside)[np.argmax(score[inside])]
-                gaps.append((float(score[i]), float(grid[i]), float(d_cab[i]), 0.0, None))
-            continue
-        idx = np.flatnonzero(inside & free)
-        if not len(idx):
-            continue
-        best = _best_placement(clearance, grid, idx[::4], turns, np.arange(len(turns))[::3])  # coarse: 2 deg, 15 deg
-        near = idx[_ang_dist(grid[idx], best[1]) <= 4 * LAYOUT_STEP_DEG]  # then fine about the best
-        tn = np.flatnonzero(_ang_dist(turns, best[3]) <= 7.5)
-        best = max(best, _best_placement(clearance, grid, near, turns, tn), key=lambda t: t[0])
-        gaps.append((best[0], best[1], float(d_cab[int(round(best[1] / LAYOUT_STEP_DEG)) % len(grid)]), best[3], best[4]))
-    best, problems = None, []
-    from itertools import combinations
-    for trio in combinations(gaps, 3):
-        angs = sorted(t[1] for t in trio)
-        spread = min(_ang_dist(angs[i], angs[(i + 1) % 3]) for i in range(3))
-        if spread < min_spread_deg:
-            continue
-        key = min(t[0] for t in trio)
-        if best is None or key > best[0]:
-            best = (key, trio)
-    if best is None:
-        problems.append(f"no three of the {len(gaps)} free gaps between the {len(cab)} cables are {min_spread_deg:g} deg apart")
-        trio = tuple(sorted(gaps, key=lambda t: t[0], reverse=True)[:3]) or ((0.0, a, 0.0, 0.0, None) for a in (180.0, 300.0, 60.0))
-        trio = tuple(trio)
-        while len(trio) < 3:
-            trio = trio + ((0.0, (trio[-1][1] + 120.0) % 360.0, 0.0, 0.0, None),)
-    else:
-        trio = best[1]
-    # modules A, B, C in order of angle from the back of the foot (180 deg), as the paper's A at 180
-    trio = sorted(trio, key=lambda t: (t[1] - 180.0) % 360.0)
-    angs = [t[1] for t in trio]
-    clear = float(min(_ang_dist(a, c) for a in angs for c in cab))
-    clear_mm = None
-    if clearance is None and clear < min_cable_deg:
-        problems.append(f"a module stands {clear:.1f} deg from a cable (needs {min_cable_deg:g})")
-    if clearance is not None:
-        clear_mm = float(min(t[0] for t in trio))
-        for name, t in zip("ABC", trio):
-            if t[0] < min_clearance_mm:
-                problems.append(f"module {name} at {t[1]:.1f} deg stands {t[0]:.1f} mm from cable {t[4]} at best "
-                                f"(needs {min_clearance_mm:g} mm more than the cable's radius and clearance)")
-    turned = tuple(float(t[3]) for t in trio)
-    angs = tuple(((a + 180.0) % 360.0) - 180.0 for a in angs)
-    return MeterLayout(angs, sensor_at(platform_radius_mm, base_radius_mm, module_radius_mm, marker_z_mm, angs, platform_centre,
-                                       turned), clear, tuple(problems), turned, clear_mm)
-
-
-def _best_placement(clearance, grid, idx, turns, tn):
-    """(score mm, angle, -, turn, nearest cable) of the best of the angles ``grid[idx]`` and turns ``turns[tn]``."""
-    if not len(idx) or not len(tn):
-        return (-math.inf, float(grid[idx[0]]) if len(idx) else 0.0, 0.0, float(turns[0]), None)
-    c = np.asarray(clearance(grid[idx], turns[tn]), float)  # (turns, angles, cables)
-    least = c.min(-1)
-    t, i = np.unravel_index(int(np.argmax(least)), least.shape)
-    return (float(least[t, i]), float(grid[idx[i]]), 0.0, float(turns[tn[t]]), int(np.argmin(c[t, i])) + 1)
+# -- the meter's layout on the robot (issue 28; docs/meter.md): its home is mechanism/meter_layout.py --------
+from .meter_layout import (CENTRE_MARGIN_MM, LAYOUT_STEP_DEG, MeterLayout, _ang_dist, _best_placement, meter_layout,  # noqa: E402,F401
+                           sensor_at)
 
 
 # -- the bought sensors (anthropometry/sensors.csv; docs/meter.md) ------------------------------

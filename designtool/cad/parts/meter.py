@@ -55,14 +55,15 @@ def mount_points(rec):
     and spacer bolt (a quarter gap after it)."""
     piv = np.asarray(rec.pivot_base[:2], float)
     ang = [polar_angle(np.asarray(a.base[:2]) - piv) for a in rec.anchors]
-    mods = [a % 360.0 for a in meter_layout(rec).angles_deg]
+    lay = meter_layout(rec)
+    mods = [a % 360.0 for a in lay.angles_deg]
     r = rec.radii.robot_base + MOUNT_R_OFFSET_MM
-    rb = rec.radii.sensor_base
     dist = lambda a, b: abs((a - b + 180.0) % 360.0 - 180.0)  # noqa: E731
     # a mount's washer and nut keep 1 mm from a module's M4 spacers (the module itself hangs under the bolts' tips,
-    # sensor_base checks it): the least angle between them about the shank axis
+    # sensor_base checks it): the least angle between them about the shank axis (each module on its centre radius)
     need = COLUMN_SCREW_R + hw.SPACER_OD_MM / 2 + hw.M8.washer_d2 / 2 + 1.0
-    d_mod = math.degrees(math.acos(float(np.clip((r * r + rb * rb - need * need) / (2 * r * rb), -1.0, 1.0))))
+    d_mods = [math.degrees(math.acos(float(np.clip((r * r + rb * rb - need * need) / (2 * r * rb), -1.0, 1.0))))
+              for rb in (lay.centre_radius_mm(k) for k in range(3))]
     # ... and from the cuts of the base rings' splits (the shank base's, the reconfigurable one's: made without the mounts): the spacer and nut, the
     # splice bolts either side of a cut (the farther 20 mm along the ring) and their walls
     lanes = _ring_lanes(rec)
@@ -77,7 +78,7 @@ def mount_points(rec):
     out = []
     for k, (mid, gap) in enumerate(gap_positions(ang)):
         a = np.arange(mid - gap / 2, mid + gap / 2, 0.5)  # the candidates' scores at once (the same float operations)
-        score = np.min([dist(a, mid - gap / 2) - d_edge, dist(a, mid + gap / 2) - d_edge, *(dist(a, m) - d_mod for m in mods),
+        score = np.min([dist(a, mid - gap / 2) - d_edge, dist(a, mid + gap / 2) - d_edge, *(dist(a, m) - d_mod for m, d_mod in zip(mods, d_mods)),
                         3.0 * (dist(a, mid) - 6.0), 3.0 * (dist(a, mid + gap / 4) - 4.0), *(dist(a, c) - d_cut for c in lanes)], axis=0)
         best = None
         for i, v in enumerate(score.tolist()):  # the first best, a later one only when better by more than 1e-9
@@ -102,9 +103,11 @@ def mount_keepouts(rec, frame_centre=(0.0, 0.0)):
     return [g.Cut(f"{n} spacer and nut", tuple(p - c), tuple(p - c), r, SPLICE_KEEP_MM) for n, p in mount_points(rec)]
 
 
-def _blocked(rec):
+@per_record
+def _blocked(rec, centre_r=None):
     """(angle, half width) deg about the origin where a module may not stand: where its marker's wire (from the
-    marker arc up to the module's exits) would pass through the sole plates or the foot over them."""
+    marker arc up to the module's exits) would pass through the sole plates or the foot over them (the module's
+    centre on the sensor base radius, or on ``centre_r``)."""
     out = []
     # the wire (marker up to its module) must not pass through the sole plates over their travel
     from .foot import sole_geometry, sole_origin
@@ -120,8 +123,8 @@ def _blocked(rec):
     z = zm + u * (ze - zm)
     u = u[(z >= st.sole_bot - WIRE_MARGIN_MM) & (z <= st.pz + FOOT_ZONE_MM)]
     rp = min(arc_radius(rec, c) for c in CONFIGS) - ARC_HALF_W
-    radii = np.concatenate([rp + u * (re - rp) for re in (rec.radii.sensor_base - rec.radii.sensor_module,
-                                                             rec.radii.sensor_base + rec.radii.sensor_module)])
+    rc = rec.radii.sensor_base if centre_r is None else centre_r
+    radii = np.concatenate([rp + u * (re - rp) for re in (rc - rec.radii.sensor_module, rc + rec.radii.sensor_module)])
     step = sensing.LAYOUT_STEP_DEG
     grid = np.arange(0.0, 360.0, step)
     c = np.array([math.cos(math.radians(a)) for a in grid])[:, None]  # every angle at once (math's cos and sin, as before)
@@ -144,18 +147,31 @@ def meter_layout(rec):
     plans = tuple(MM.ModulePlan(rec.radii.sensor_module, u) for u in sorted(set(SENSOR.exit_u_mm.values())))
     layers = module_cable_layers(rec)
     rb = rec.radii.sensor_base
-    lay = sensing.meter_layout(arc_radius(rec, "fixed"), rb, rec.radii.sensor_module, marker_z, cab, _blocked(rec),
-                               platform_centre=tuple(float(v) for v in rec.pivot_platform[:2]),
-                               clearance=lambda a, t: MM.clearances_fast(plans, layers, rb, a, t), turns_deg=MM.TURNS_DEG,
-                               min_clearance_mm=0.0)
-    # the chosen modules' clearance, exact (the cable segments against the plans' polygons)
-    exact = [np.min([MM.clearances(p, layers, rb, [a], [t])[0, 0] for p in plans], axis=0) for a, t in zip(lay.angles_deg, lay.turns_deg)]
+    def search(retry):
+        return sensing.meter_layout(arc_radius(rec, "fixed"), rb, rec.radii.sensor_module, marker_z, cab,
+                                    lambda r: _blocked(rec) if r == rb else _blocked(rec, r),
+                                    platform_centre=tuple(float(v) for v in rec.pivot_platform[:2]),
+                                    clearance=lambda a, t, r: MM.clearances_fast(plans, layers, r, a, t), turns_deg=MM.TURNS_DEG,
+                                    min_clearance_mm=0.0, centre_radii_mm=MM.centre_radii(rec), retry=retry)
+
+    def measured(lay):  # the chosen modules' clearance, exact (the cable segments against the plans' polygons)
+        return [np.min([MM.clearances(p, layers, lay.centre_radius_mm(k), [a], [t])[0, 0] for p in plans], axis=0)
+                for k, (a, t) in enumerate(zip(lay.angles_deg, lay.turns_deg))]
+    lay = search(False)
+    exact = measured(lay)
+    if min(float(c.min()) for c in exact) < 0 and lay.centre_radii_mm is None:  # the base radius fails exactly: the radii
+        lay2 = search(True)
+        exact2 = measured(lay2)
+        if min(float(c.min()) for c in exact2) >= 0:
+            lay, exact = lay2, exact2
     why = []
-    for n, a, t, c in zip("ABC", lay.angles_deg, lay.turns_deg, exact):
+    for k, (n, a, t, c) in enumerate(zip("ABC", lay.angles_deg, lay.turns_deg, exact)):
         what = [f"cable {i + 1} ({c[i]:+.1f} mm)" for i in range(4) if c[i] < 0]
         what += ["the sole plates' zone (the foot over them)"] if c[SOLE_INDEX - 1] < 0 else []
+        rc = lay.centre_radius_mm(k)
+        at = f" on radius {rc:.1f} mm" if rc != rb else ""
         if what:
-            why.append(f"module {n} at {a:.1f} deg, turned {t:g} deg, meets " + ", ".join(what) + " at its best place")
+            why.append(f"module {n} at {a:.1f} deg{at}, turned {t:g} deg, meets " + ", ".join(what) + " at its best place")
     return dataclasses.replace(lay, clearance_mm=float(min(c[:4].min() for c in exact)),
                                problems=tuple(p for p in lay.problems if "mm from cable" not in p) + tuple(why))
 
@@ -193,7 +209,7 @@ def module_plan(rec):
 def module_placements(rec):
     """[(centre (2,), frame turn deg)] of the three modules (shank frame): the layout's angles and turns."""
     lay = meter_layout(rec)
-    return [MM.placement_2d(rec.radii.sensor_base, a, t) for a, t in zip(lay.angles_deg, lay.turns_deg)]
+    return [MM.placement_2d(lay.centre_radius_mm(k), a, t) for k, (a, t) in enumerate(zip(lay.angles_deg, lay.turns_deg))]
 
 
 def meter_clearance_ok(rec):
@@ -374,7 +390,6 @@ def ring_arc_keepouts(rec, config):
     """The arcs' ends under a platform ring, round the post bolts they hang on (ring frame), and their legs out of it."""
     out = []
     ro = _ring_out(rec, config) + 1.0
-    rm = arc_radius(rec, config)
     for name, _, (a1, a2), _ in arcs(rec, config):
         for i, (p, q) in enumerate(_legs(rec, config, a1, a2)):
             p, q = np.asarray(p), np.asarray(q)

@@ -151,6 +151,19 @@ def _cs(pts):
     return m3.CrossSection([[tuple(map(float, q)) for q in pts]])
 
 
+CENTRE_STEP_MM = 5.0  # the module centre radii the layout tries beyond the sensor base radius (docs/meter.md)
+
+
+def centre_radii(rec):
+    """The module centre radii the layout may choose (mm about the shank axis): the sensor base radius first, then
+    outward by ``CENTRE_STEP_MM`` while the module's pad still spans the sensor base's band (its centre at most the
+    pad radius less the band's half width outside the band's centre line; outward only: the leg and the foot are
+    inside)."""
+    rb = rec.radii.sensor_base
+    reach = rec.radii.sensor_module + hw.MODULE_PAD_R_EXTRA - hw.SENSOR_RING_HALF_WIDTH
+    return (rb,) + tuple(rb + CENTRE_STEP_MM * k for k in range(1, int(reach // CENTRE_STEP_MM) + 1))
+
+
 def placement_2d(base_radius_mm, angle_deg, turn_deg):
     """(centre (2,), frame turn deg) of a module at ``angle_deg`` about the shank axis with turn ``turn_deg``."""
     a = math.radians(angle_deg)
