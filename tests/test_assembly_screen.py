@@ -341,3 +341,11 @@ def test_fast_layout_lookup_is_the_per_turn_lookup():
             b = MM.clearances_fast_reference(plans, layers, r, ang, turns)
             assert a.shape == b.shape and np.abs(a - b).max() < 1e-9
             assert (a < MM.CLEARANCE_CAP_MM).any()
+            # the bound-pruned table (the layout's search): the same best placement, value and nearest cable, and
+            # nowhere below the full table
+            for lo in range(0, 360, 90):
+                sel = (ang >= lo) & (ang < lo + 90)
+                full, best = a[:, sel], MM.clearances_fast(plans, layers, r, ang[sel], turns, best_only=True)
+                i, j = np.unravel_index(np.argmax(full.min(-1)), full.shape[:2])
+                assert (i, j) == np.unravel_index(np.argmax(best.min(-1)), best.shape[:2])
+                assert np.array_equal(full[i, j], best[i, j]) and (best >= full - 1e-9).all()

@@ -54,14 +54,15 @@ def fastened(joints, parts, config):
 def off_sole(parts, config):
     """Check ``meter_off_sole``: the meter's part meshes against the sole plates' footprint (their xy
     convex hulls) from the plates' underside to ``HEEL_ZONE_MM`` over their top (the sole, the heel cup, the foot)."""
-    from scipy.spatial import Delaunay
+    from scipy.spatial import ConvexHull, Delaunay
 
     soles = [it for it in parts if config in it.configs and it.part.startswith("sole_plate")]
     if not soles:
         return Check("meter_off_sole", True, 0.0, 0, "no sole plates")
     z0 = min(it.bbox[0][2] for it in soles)
     z1 = max(it.bbox[1][2] for it in soles) + HEEL_ZONE_MM
-    hull = Delaunay(np.vstack([np.asarray(it.mesh.vertices)[:, :2] for it in soles]))
+    xy = np.unique(np.vstack([np.asarray(it.mesh.vertices)[:, :2] for it in soles]), axis=0)
+    hull = Delaunay(xy[ConvexHull(xy).vertices])  # the hull's corners triangulated: the same region, a small triangulation
     bad, n = [], 0
     for it in parts:
         if config not in it.configs or not is_meter(it.part):

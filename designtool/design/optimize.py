@@ -33,6 +33,8 @@ Search (deterministic, no random numbers):
 5. *without the motor rule* (a ``screen`` given): when the search without the motor rule finds a peak more
    than ``FREE_PASS_MARGIN_N`` below step 4's optimum, step 4 again from its results (the full ``accept``
    still asks for a printed unit): a carried design may lie beyond designs the printed motor does not carry.
+   The end points of steps 4 and 5 are built in full only after both climbs, best first (one full build when
+   the best passes: the result of building step 4's first, then step 5's better ones).
 
 Twisted cables (``max_twist_deg`` > 0): the best radial screened designs are screened again with every
 twist of the grid, and the pattern searches move the twist too.
@@ -160,22 +162,52 @@ def optimize_design(spec: PatientSpec = PatientSpec(), options: DesignOptions = 
     queue = [c for _, c in results[:2]]
     queue += [c for _, c in results[2:]] + ([c for v, c in s.screened if np.isfinite(v)] if accept else [])
     if screen is not None:
-        best, rejected, tried = _constrained(s, queue, screen, ok, design_of)
-        # 5. the search without the motor rule, when its best is better: a design the printed motor carries can
-        # lie beyond candidates it does not carry (the woman P50: 107.5 N there, 124.8 N climbing inside the
-        # carried set); ``accept`` still asks for the printed unit, so only a carried end point is taken
+        # 4. the climbs inside the screened set (screens only); then 5. the search without the motor rule, when its
+        # best is better: a design the printed motor carries can lie beyond candidates it does not carry (the woman
+        # P50: 107.5 N there, 124.8 N climbing inside the carried set); ``accept`` still asks for the printed unit, so
+        # only a carried end point is taken. The end points are built in full (``accept``) only after both climbs,
+        # best first: one full build when the best passes (the result of accepting step 4's first, then step 5's
+        # better ones)
+        res = opt.radius_resolution_mm
+        pts4 = _climbed(s, queue, screen, design_of)
         free = Search(pf, options, opt)
         free_results = free.run_search()
-        bar = _rank(best)[2] if best is not None and best.passed else np.inf
-        if free_results and free_results[0][0] < bar - FREE_PASS_MARGIN_N:
+        state = {"rejected": 0, "tried": set(), "done": set()}
+
+        def offer(points, better_than=None):  # the first ``accept`` takes, of those ranked before ``better_than``
+            for c, d in points:
+                if better_than is not None and better_than.passed and not _rank(d) < _rank(better_than):
+                    break  # sorted: none after it is better either
+                k = c.key(res)
+                if k in state["done"]:
+                    continue
+                state["done"].add(k)
+                state["tried"].add(k)
+                if ok(d):
+                    return d
+                state["rejected"] += 1
+            return None
+
+        def bar(d):
+            return _rank(d)[2] if d is not None and d.passed else np.inf
+
+        def step5():
             fq = [c for _, c in free_results] + [c for v, c in free.screened if np.isfinite(v)]
-            b2, r2, t2 = _constrained(free, fq, screen if free_screen is None else free_screen, ok, design_of,
-                                      better_than=best if best is not None and best.passed else None)
-            rejected += r2
-            tried |= t2
+            out = _climbed(free, fq, screen if free_screen is None else free_screen, design_of)
             s.screen_calls += free.screen_calls
-            if b2 is not None and b2.passed and (best is None or not best.passed or _rank(b2) < _rank(best)):
-                best = b2
+            return out
+
+        lead = pts4[0][1] if pts4 else None
+        pts5 = step5() if free_results and free_results[0][0] < bar(lead) - FREE_PASS_MARGIN_N else None
+        best = offer(pts5, lead) if pts5 is not None and lead is not None and lead.passed else None
+        if best is None:
+            best4 = offer(pts4)
+            if best4 is not None and best4 is not lead:  # step 4's first end point refused: its bar is the accepted one's
+                if pts5 is None and free_results and free_results[0][0] < bar(best4) - FREE_PASS_MARGIN_N:
+                    pts5 = step5()
+            b2 = offer(pts5, best4) if pts5 is not None else None
+            best = b2 if b2 is not None and b2.passed else best4
+        rejected, tried = state["rejected"], state["tried"]
         queue = [] if best is not None and best.passed else queue  # else: the ranked list as before
     for k, cand in enumerate(queue):
         if k >= 2 and (best is not None and best.passed or k >= MAX_ACCEPT_TRIES):
@@ -200,11 +232,10 @@ def optimize_design(spec: PatientSpec = PatientSpec(), options: DesignOptions = 
                                                                           "screened": s.screen_calls})
 
 
-def _constrained(s, queue, screen, ok, design_of, better_than=None):
-    """Step 4 (module doc): the search inside the set ``screen`` accepts (``design_of(candidate)``: its
-    design, built once). Returns (best design or None, rejected by ``accept``, keys offered). With
-    ``better_than`` (step 5: step 4's optimum) only end points ranked before it are offered to ``accept``
-    (a full build each): the others could not replace it."""
+def _climbed(s, queue, screen, design_of):
+    """Step 4 (module doc): the climbs inside the set ``screen`` accepts (``design_of(candidate)``: its design,
+    built once), screens only: [(candidate, design)] of the end points and their starts, best first (ties keep
+    the starts' order); the caller offers them to the full build."""
     res = s.opt.radius_resolution_mm
     memo = {}
     bad = set()  # (ring, radius bucket, hole angle) a screen blamed: a candidate with such a hole is not screened
@@ -239,25 +270,14 @@ def _constrained(s, queue, screen, ok, design_of, better_than=None):
         seen.add(c.key(res))
         if passes(c):
             starts.append(c)
-    # every start climbed first (screens only), then the end points (else their starts) offered to the full
-    # build best first: the first it accepts is the optimum, the others are not built
+    # every start climbed first (screens only), then the end points (else their starts) best first
     points = []
     for c in starts:
         for cur in dict.fromkeys([s.climb(c, passes), c]):
             if cur.key(res) not in {p.key(res) for p in points}:
                 points.append(cur)
     points.sort(key=lambda p: _rank(memo[p.key(res)][1]))  # stable: ties keep the starts' order
-    if better_than is not None:
-        points = [p for p in points if _rank(memo[p.key(res)][1]) < _rank(better_than)]
-    best, rejected, offered = None, 0, set()
-    for cur in points:
-        d = memo[cur.key(res)][1]
-        offered.add(cur.key(res))
-        if ok(d):
-            best = d
-            break
-        rejected += 1
-    return best, rejected, offered
+    return [(p, memo[p.key(res)][1]) for p in points]
 
 
 def _options_of(cand: Candidate, options: DesignOptions, left: bool) -> DesignOptions:

@@ -27,6 +27,7 @@ from . import shank as _shank
 from .meter_module import (COLUMN_R, COLUMN_SCREW_R, MODULE_DEPTH_MM, MODULE_FLOOR_MM, MODULE_TOP_CLEAR_MM,  # noqa: F401
                            POCKET_CLEAR_MM, POCKET_WALL_MM, SENSOR)
 
+BEST_ONLY = True
 SENSOR_BASE_Z = -hw.PLATE_T - hw.SPLICE_BAR_T  # under the shank base and its splice bars
 MODULE_HANG_MM = 2 * hw.PLATE_T  # modules hang below the sensor base's splice-bar layer and the tips of its M8 bolts
 MODULE_SPACER_MM = hw.PLATE_T + MODULE_HANG_MM  # spacer between the sensor base and a module (past its own 6 mm splice bars)
@@ -151,7 +152,7 @@ def meter_layout(rec):
         return sensing.meter_layout(arc_radius(rec, "fixed"), rb, rec.radii.sensor_module, marker_z, cab,
                                     lambda r: _blocked(rec) if r == rb else _blocked(rec, r),
                                     platform_centre=tuple(float(v) for v in rec.pivot_platform[:2]),
-                                    clearance=lambda a, t, r: MM.clearances_fast(plans, layers, r, a, t), turns_deg=MM.TURNS_DEG,
+                                    clearance=lambda a, t, r: MM.clearances_fast(plans, layers, r, a, t, best_only=BEST_ONLY), turns_deg=MM.TURNS_DEG,
                                     min_clearance_mm=0.0, centre_radii_mm=MM.centre_radii(rec), retry=retry)
 
     def measured(lay):  # the chosen modules' clearance, exact (the cable segments against the plans' polygons)

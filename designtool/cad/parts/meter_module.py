@@ -243,8 +243,27 @@ class CableLayers:
     segments: tuple  # ((P (N, 2), Q (N, 2), cable (N,), need_mm (N,)), ...) one per ModulePlan layer
     samples: tuple  # ((points (M, 2), cable (M,), need_mm (M,)), ...) one per layer
 
+    @functools.cached_property
+    def coarse(self):
+        """Per layer (CableLayers of every ``COARSE_EVERY``-th sample, h): ``h`` the farthest any sample lies from the
+        nearest coarse sample of its cable (mm): the bound of :func:`clearances_fast` ``best_only``."""
+        from scipy.spatial import cKDTree
+
+        sub, hs = [], []
+        for X, cab, need in self.samples:
+            keep = np.arange(0, len(X), COARSE_EVERY)
+            if not len(X):
+                sub.append((X, cab, need)), hs.append(0.0)
+                continue
+            off = np.stack([1e5 * cab, np.zeros(len(cab))], -1)  # the cables apart: the nearest is of the same cable
+            h = float(cKDTree(X[keep] + off[keep]).query(X + off)[0].max())
+            sub.append((X[keep], cab[keep], need[keep])), hs.append(h)
+        return CableLayers((), tuple(sub)), tuple(hs)
+
 
 SAMPLE_MM = 1.0
+COARSE_EVERY = 4  # the coarse samples of the layout's bound (every 4th along the sweeps' boundaries)
+FIELD_LIPSCHITZ = math.sqrt(2.0)  # the bilinear polar field's slope bound (mm/mm): 1 along rho, 1 across (chord <= arc)
 
 
 def design_cable_layers(rec, n, rad, exit_z, obstacles=()):
@@ -369,12 +388,20 @@ def polar_field(plans):
     return tuple(out)
 
 
-def clearances_fast(plans, layers, base_radius_mm, angles_deg, turns_deg, cables=5):
+def clearances_fast(plans, layers, base_radius_mm, angles_deg, turns_deg, cables=5, best_only=False):
     """:func:`clearances` for the layout's search, over every plan of ``plans`` (a tuple): the sampled
     boundaries of the cables' sweeps looked up (bilinear) in :func:`polar_field`. Within about 1 mm of
     the exact (the field's cells, the samples' spacing): the chosen layout is checked with the exact.
     Every (angle, sample) pair within the field's reach is looked up at all turns at once and reduced per
-    (angle, cable) by one sort (the values of :func:`clearances_fast_reference`, the per-turn lookup)."""
+    (angle, cable) by one sort (the values of :func:`clearances_fast_reference`, the per-turn lookup).
+
+    ``best_only`` (the layout's search, which takes the placement of the largest least clearance): first the
+    coarse samples (``CableLayers.coarse``), whose table is an upper bound and, less the field's slope times
+    ``h`` (and at most the cap less ``h`` and the need), a lower bound; only the angles with a placement whose
+    upper bound reaches the best lower bound are then looked up with every sample. The best placement, its
+    value and its nearest cable are those of the full table; the others hold their upper bound, below it."""
+    if best_only:
+        return _clearances_best(plans, layers, base_radius_mm, angles_deg, turns_deg, cables)
     angles, turns = np.asarray(angles_deg, float), np.asarray(turns_deg, float)
     out = np.full((len(turns), len(angles), cables), CLEARANCE_CAP_MM)
     fields = polar_field(tuple(plans))
@@ -385,36 +412,61 @@ def clearances_fast(plans, layers, base_radius_mm, angles_deg, turns_deg, cables
             continue
         n_rho, n_psi = field.shape
         rmax = (n_rho - 1) * FIELD_RHO_MM
-        # only the samples within the field's reach of the circle the module centres stand on (a cheap bound)
+        # only the samples within the field's reach of the circle the module centres stand on (a cheap bound), in
+        # order of cable: the (angle, sample) pairs then come grouped by (angle, cable)
         rs = np.hypot(X[:, 0], X[:, 1])
         keep = np.flatnonzero(np.abs(rs - base_radius_mm) < rmax)
         if not len(keep):
             continue
-        Xk = X[keep]
-        d = Xk[None] - C[:, None]  # (angles, M, 2)
-        rho = np.hypot(d[..., 0], d[..., 1])
-        ai, si = np.nonzero(rho < rmax)
+        keep = keep[np.argsort(cab[keep], kind="stable")]
+        Xk, ck, nk = X[keep], cab[keep], need[keep]
+        dx, dy = Xk[None, :, 0] - C[:, None, 0], Xk[None, :, 1] - C[:, None, 1]  # (angles, M)
+        rho = np.hypot(dx, dy)
+        near = rho < rmax
+        ai, si = np.nonzero(near)
         if not len(ai):
             continue
-        g = ai * cables + (cab[keep][si] - 1)  # (angle, cable) group of each pair
-        order = np.argsort(g, kind="stable")
-        ai, si, g = ai[order], si[order], g[order]
+        g = ai * cables + (ck[si] - 1)  # (angle, cable) group of each pair: non-decreasing
         starts = np.flatnonzero(np.r_[True, g[1:] != g[:-1]])
-        psi0 = np.degrees(np.arctan2(d[ai, si, 1], d[ai, si, 0])) - angles[ai] - 180.0  # module frame before the turn
-        r = rho[ai, si] / FIELD_RHO_MM  # (K,) in cells (map_coordinates' bilinear, mode "nearest")
+        psi0 = np.degrees(np.arctan2(dy[near], dx[near])) - angles[ai] - 180.0  # module frame before the turn
+        r = rho[near] / FIELD_RHO_MM  # (K,) in cells (map_coordinates' bilinear, mode "nearest")
         i0 = np.clip(np.floor(r).astype(int), 0, n_rho - 1)
         i1 = np.minimum(i0 + 1, n_rho - 1)
-        fr = r - i0
+        fr = (r - i0)[:, None]
         q = ((psi0[:, None] - turns[None, :]) % 360.0) / FIELD_PSI_DEG  # (K, turns)
         j0 = np.clip(np.floor(q).astype(int), 0, n_psi - 1)
         j1 = np.minimum(j0 + 1, n_psi - 1)
         fq = q - j0
-        I0, I1, w = i0[:, None], i1[:, None], fr[:, None]
-        v = ((1.0 - w) * ((1.0 - fq) * field[I0, j0] + fq * field[I0, j1])
-             + w * ((1.0 - fq) * field[I1, j0] + fq * field[I1, j1])) - need[keep][si][:, None]
+        flat = field.ravel()
+        r0, r1 = (i0 * n_psi)[:, None], (i1 * n_psi)[:, None]
+        v = ((1.0 - fr) * ((1.0 - fq) * flat[r0 + j0] + fq * flat[r0 + j1])
+             + fr * ((1.0 - fq) * flat[r1 + j0] + fq * flat[r1 + j1])) - nk[si][:, None]
         m = np.minimum.reduceat(v, starts, axis=0)  # (groups, turns)
         ga, gc = g[starts] // cables, g[starts] % cables
         out[:, ga, gc] = np.minimum(out[:, ga, gc], m.T)
+    return out
+
+
+def _clearances_best(plans, layers, base_radius_mm, angles_deg, turns_deg, cables):
+    angles, turns = np.asarray(angles_deg, float), np.asarray(turns_deg, float)
+    sub, hs = layers.coarse
+    ub = np.full((len(turns), len(angles), cables), CLEARANCE_CAP_MM)  # (turns, angles, cables), capped
+    lb = ub.copy()
+    empty = (np.zeros((0, 2)), np.zeros(0, int), np.zeros(0))
+    for k, ((X, cab, need), h) in enumerate(zip(layers.samples, hs)):
+        if not len(X):
+            continue
+        only = CableLayers((), tuple(sub.samples[k] if j == k else empty for j in range(len(sub.samples))))
+        raw = clearances_fast(plans, only, base_radius_mm, angles, turns, cables)
+        ub = np.minimum(ub, raw)
+        for c in np.unique(cab):  # a sample within h of a coarse one of its cable; if that is out of reach, the cap's bound
+            m = float(need[cab == c].max())
+            lb[..., c - 1] = np.minimum(lb[..., c - 1], np.minimum(raw[..., c - 1] - FIELD_LIPSCHITZ * h, CLEARANCE_CAP_MM - h - m))
+    least_ub, least_lb = ub.min(-1), lb.min(-1)
+    cand = np.flatnonzero((least_ub >= least_lb.max() - 1e-9).any(0))  # angles that may hold the best
+    out = ub
+    if len(cand):
+        out[:, cand] = clearances_fast(plans, layers, base_radius_mm, angles[cand], turns, cables)
     return out
 
 
