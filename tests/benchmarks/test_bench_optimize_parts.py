@@ -1,13 +1,15 @@
 """``design --optimize`` with the parts (issues 30, 32): ``batch.optimize_buildable`` per patient, CPU time of
 each tree in its own process (``time.process_time`` around the call, imports and a warm-up design outside),
 the pinned baseline bee94b9 (``conftest.BASELINE_COMMIT``, ``git archive``) beside this tree; and the tree
-before the speed work (83b7eb7) run the same way, whose optimum (design id, peak, radii, holes, the
-search's counts) this tree must give unchanged: the speed work changes no result.
+before the WS31C modules' speed and layout work (5bc79d9) run the same way, whose optimum this tree must
+match or beat (passing every check, a peak no higher): the speed work changes no result, the modules' centre
+radius (docs/meter.md) only lowers the peak where the modules stood in the cables' way.
 
-Printed per patient: CPU s of the baseline, of the tree before and of this one, the ratios (issue 30's target:
-<= 0.3x bee94b9's). Only the identity is asserted: the ratio is a figure (the remaining cost is the one full
-build and assembly check of the optimum, the issue-32 build work). ``DESIGNTOOL_BENCH_OPT_PATIENTS=all`` runs
-the five patients of the record (default, man P50, woman P50, woman P5, man P5) instead of two.
+Printed per patient: CPU s of the baseline, of the tree before and of this one, the ratios (issue 32's target:
+<= 0.3x bee94b9's), the peaks. Only the results are asserted: the ratio is a figure (the remaining cost is the
+search, the screens' part builders and the one full build and assembly check of the optimum).
+``DESIGNTOOL_BENCH_OPT_PATIENTS=all`` runs the five patients of the record (default, man P50, woman P50,
+woman P5, man P5) instead of two.
 """
 import json
 import os
@@ -16,7 +18,7 @@ import pytest
 
 from conftest import Tree, _extract, load_now, report
 
-BEFORE_COMMIT = "6be30f2"  # main just before the optimiser's speed work merged (after the motor rule and the sole plates changed the optima on purpose): the results must not change
+BEFORE_COMMIT = "5bc79d9"  # main before the WS31C modules' speed and centre-radius work: its optima must be matched or beaten
 
 PATIENTS = {"default": {}, "man-p50": {"sex": "male", "percentile": 50}, "woman-p50": {"sex": "female", "percentile": 50},
             "woman-p5": {"sex": "female", "percentile": 5}, "man-p5": {"sex": "male", "percentile": 5}}
@@ -44,6 +46,8 @@ print(json.dumps({"cpu_s": cpu, "optimum": doc["optimum"], "further_constraint":
                   "evaluations": doc["evaluations"]}))
 """
 
+TARGETS_N = {"woman-p50": 118.1, "woman-p5": 126.3, "man-p5": 116.9}  # issue 30's targets, each buildable and passing
+
 
 @pytest.fixture(scope="module")
 def before(tmp_path_factory):
@@ -61,14 +65,17 @@ def test_optimise_with_parts_against_the_baseline_and_unchanged(trees, before):
         for k in tot:
             tot[k] += got[k]["cpu_s"]
         b, n = got["before"], got["new"]
-        assert n["optimum"] == b["optimum"], f"{name}: the optimum changed"
-        # the counts only where the optimiser's step 5 (the search without the motor rule) adds nothing: it screens more
-        if n["further_constraint"].get("screened") == b["further_constraint"].get("screened"):
-            assert (n["further_constraint"], n["evaluations"]) == (b["further_constraint"], b["evaluations"]), name
-        o = n["optimum"]
+        o, ob = n["optimum"], b["optimum"]
+        if ob["passed"]:  # the same optimum or a better one, passing every check
+            assert o["passed"] and o["required_peak_tension_n"] <= ob["required_peak_tension_n"] + 1e-6, (name, o, ob)
+        if name in TARGETS_N:
+            assert o["passed"] and o["required_peak_tension_n"] <= TARGETS_N[name], (name, o["required_peak_tension_n"])
+        if o["required_peak_tension_n"] == ob["required_peak_tension_n"]:
+            assert o == ob, f"{name}: the same peak from another design"
         report(f"optimise_parts_{name}", baseline_cpu_s=got["old"]["cpu_s"], before_cpu_s=b["cpu_s"], cpu_s=n["cpu_s"],
                ratio_vs_baseline=n["cpu_s"] / got["old"]["cpu_s"], ratio_vs_before=n["cpu_s"] / b["cpu_s"],
-               peak_n=o["required_peak_tension_n"], baseline_peak_n=got["old"]["optimum"]["required_peak_tension_n"],
+               peak_n=o["required_peak_tension_n"], before_peak_n=ob["required_peak_tension_n"],
+               baseline_peak_n=got["old"]["optimum"]["required_peak_tension_n"],
                screened=n["further_constraint"].get("screened", 0), offered=n["further_constraint"]["offered"])
     report("optimise_parts_total", patients=len(names), baseline_cpu_s=tot["old"], before_cpu_s=tot["before"],
            cpu_s=tot["new"], ratio_vs_baseline=tot["new"] / tot["old"], ratio_vs_before=tot["new"] / tot["before"],

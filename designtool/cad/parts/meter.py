@@ -27,7 +27,6 @@ from . import shank as _shank
 from .meter_module import (COLUMN_R, COLUMN_SCREW_R, MODULE_DEPTH_MM, MODULE_FLOOR_MM, MODULE_TOP_CLEAR_MM,  # noqa: F401
                            POCKET_CLEAR_MM, POCKET_WALL_MM, SENSOR)
 
-BEST_ONLY = True
 SENSOR_BASE_Z = -hw.PLATE_T - hw.SPLICE_BAR_T  # under the shank base and its splice bars
 MODULE_HANG_MM = 2 * hw.PLATE_T  # modules hang below the sensor base's splice-bar layer and the tips of its M8 bolts
 MODULE_SPACER_MM = hw.PLATE_T + MODULE_HANG_MM  # spacer between the sensor base and a module (past its own 6 mm splice bars)
@@ -148,12 +147,13 @@ def meter_layout(rec):
     plans = tuple(MM.ModulePlan(rec.radii.sensor_module, u) for u in sorted(set(SENSOR.exit_u_mm.values())))
     layers = module_cable_layers(rec)
     rb = rec.radii.sensor_base
+
     def search(retry):
         return sensing.meter_layout(arc_radius(rec, "fixed"), rb, rec.radii.sensor_module, marker_z, cab,
                                     lambda r: _blocked(rec) if r == rb else _blocked(rec, r),
                                     platform_centre=tuple(float(v) for v in rec.pivot_platform[:2]),
-                                    clearance=lambda a, t, r: MM.clearances_fast(plans, layers, r, a, t, best_only=BEST_ONLY), turns_deg=MM.TURNS_DEG,
-                                    min_clearance_mm=0.0, centre_radii_mm=MM.centre_radii(rec), retry=retry)
+                                    clearance=lambda a, t, r: MM.clearances_fast(plans, layers, r, a, t, best_only=True),
+                                    turns_deg=MM.TURNS_DEG, min_clearance_mm=0.0, centre_radii_mm=MM.centre_radii(rec), retry=retry)
 
     def measured(lay):  # the chosen modules' clearance, exact (the cable segments against the plans' polygons)
         return [np.min([MM.clearances(p, layers, lay.centre_radius_mm(k), [a], [t])[0, 0] for p in plans], axis=0)
@@ -161,8 +161,7 @@ def meter_layout(rec):
     lay = search(False)
     exact = measured(lay)
     if min(float(c.min()) for c in exact) < 0 and lay.centre_radii_mm is None:  # the base radius fails exactly: the radii
-        lay2 = search(True)
-        exact2 = measured(lay2)
+        exact2 = measured(lay2 := search(True))
         if min(float(c.min()) for c in exact2) >= 0:
             lay, exact = lay2, exact2
     why = []
