@@ -335,7 +335,7 @@ def accuracy_table(model: AnkleModel, trials=200, noise_mm=DEFAULT_NOISE_MM, sam
 
 
 # -- the meter's layout on the robot (issue 28; docs/meter.md): its home is mechanism/meter_layout.py --------
-from .meter_layout import (CENTRE_MARGIN_MM, LAYOUT_STEP_DEG, MeterLayout, _ang_dist, _best_placement, meter_layout,  # noqa: E402,F401
+from .meter_layout import (CENTRE_MARGIN_MM, LAYOUT_STEP_DEG, MeterLayout, meter_layout,  # noqa: E402,F401
                            sensor_at)
 
 
