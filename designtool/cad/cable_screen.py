@@ -33,10 +33,14 @@ def _radius(rec, clearance_mm):
 def module_screen(rec, n=None, clearance_mm=None):
     """The cables (1..4) that come within the cable radius + ``clearance_mm`` of a sensor module (the exact
     plan distance of each cable segment in a module's layer from its polygons)."""
-    n = assembly.CABLE_GRID_N if n is None else n
-    layers = meter.module_cable_layers(rec, n, _radius(rec, clearance_mm))
-    plan = meter.module_plan(rec)
     lay = meter.meter_layout(rec)
+    if n is None and clearance_mm is None:  # the layout's own cables: its exact clearance (the least over both wire
+        if lay.clearance_mm is not None and lay.clearance_mm >= 0.0:  # exits' plans, the chosen one among them) says
+            return ()
+        layers = meter.module_cable_layers(rec)
+    else:
+        layers = meter.module_cable_layers(rec, assembly.CABLE_GRID_N if n is None else n, _radius(rec, clearance_mm))
+    plan = meter.module_plan(rec)
     hit = set()
     for k, (a, t) in enumerate(zip(lay.angles_deg, lay.turns_deg)):
         c = MM.clearances(plan, layers, lay.centre_radius_mm(k), [a], [t])[0, 0, :4]  # the cables (the sole zone after them is the layout's)
