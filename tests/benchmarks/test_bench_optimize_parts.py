@@ -9,7 +9,8 @@ Printed per patient: CPU s of the baseline, of the tree before and of this one, 
 <= 0.3x bee94b9's), the peaks. Only the results are asserted: the ratio is a figure (the remaining cost is the
 search, the screens' part builders and the one full build and assembly check of the optimum).
 ``DESIGNTOOL_BENCH_OPT_PATIENTS=all`` runs the five patients of the record (default, man P50, woman P50,
-woman P5, man P5) instead of two.
+woman P5, man P5) instead of two, or a comma list of their names (``woman-p50,man-p5``). Issue 30's targets
+(``TARGETS_N``) are asserted for the patients run.
 """
 import json
 import os
@@ -55,7 +56,8 @@ def before(tmp_path_factory):
 
 
 def test_optimise_with_parts_against_the_baseline_and_unchanged(trees, before):
-    names = list(PATIENTS) if os.environ.get("DESIGNTOOL_BENCH_OPT_PATIENTS") == "all" else ["default", "woman-p5"]
+    want = os.environ.get("DESIGNTOOL_BENCH_OPT_PATIENTS", "")
+    names = list(PATIENTS) if want == "all" else [n for n in want.split(",") if n in PATIENTS] or ["default", "woman-p5"]
     tot = {"old": 0.0, "before": 0.0, "new": 0.0}
     load0 = load_now()
     for name in names:
