@@ -388,13 +388,7 @@ def cmd_sizes(a):
 
     if a.out is not None:
         files.check_output_dir("out", a.out)
-    from ..mechanism import synthesis
-
-    if (a.out is not None or getattr(a, "reconfigure", False)) and a.slider_travel_mm != synthesis.FOOT_TRAVEL_MM:
-        # parts are built (--out, or every setting of --reconfigure): the share must count the plates' own travel
-        raise ValueError(f"slider_travel_mm: the printed sole plates take {synthesis.FOOT_TRAVEL_MM:g} mm of foot length "
-                         f"(docs/parts.md); {a.slider_travel_mm:g} mm is a what-if of the model only, without "
-                         "--out and --reconfigure")
+    options.check_slider_travel(a)
     pop = _population_args(a)
     if getattr(a, "hole_search_rounds", None) is not None and not getattr(a, "reconfigure", False):
         raise ValueError("hole_search_rounds: --hole-search-rounds applies with --reconfigure only")

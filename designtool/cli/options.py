@@ -461,3 +461,14 @@ def setting_check(printer, full=True):
         return parts_buildable(d, printer) if full else not parts_screen(d)
 
     return check
+
+
+def check_slider_travel(a):
+    """``sizes``: where parts are built (``--out``, or every setting of ``--reconfigure``) the share must count the
+    sole plates' own foot-length travel; another figure is a what-if of the model only."""
+    from ..mechanism import synthesis
+
+    if (a.out is not None or getattr(a, "reconfigure", False)) and a.slider_travel_mm != synthesis.FOOT_TRAVEL_MM:
+        raise ValueError(f"slider_travel_mm: the printed sole plates take {synthesis.FOOT_TRAVEL_MM:g} mm of foot length "
+                         f"(docs/parts.md); {a.slider_travel_mm:g} mm is a what-if of the model only, without "
+                         "--out and --reconfigure")
