@@ -50,7 +50,8 @@ def machine_busy_s():
 
 
 def report(name, **figures):
-    line = f"BENCH {name}: " + ", ".join(f"{k} = {v:.4g}" for k, v in figures.items())
+    fmt = lambda v: f"{v:.4g}" if isinstance(v, (int, float)) else repr(v)  # noqa: E731  (a number, or a text as it is)
+    line = f"BENCH {name}: " + ", ".join(f"{k} = {fmt(v)}" for k, v in figures.items())
     print(line)
     with open(os.path.join(os.path.dirname(__file__), "results.txt"), "a") as fh:
         fh.write(line + "\n")
