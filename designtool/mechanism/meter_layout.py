@@ -4,6 +4,7 @@ wire exits the identification reads). Re-exported by :mod:`designtool.mechanism.
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 
 import numpy as np
@@ -114,26 +115,7 @@ def meter_layout(platform_radius_mm, base_radius_mm, module_radius_mm, marker_z_
         tn = np.flatnonzero(_ang_dist(turns, best[3]) <= 7.5)
         best = max(best, _best_placement(clearance, grid, near, turns, tn), key=lambda t: t[0])
         gaps.append((best[0], best[1], float(d_cab[int(round(best[1] / LAYOUT_STEP_DEG)) % len(grid)]), best[3], best[4]))
-    best, problems = None, []
-    from itertools import combinations
-    for trio in combinations(gaps, 3):
-        angs = sorted(t[1] for t in trio)
-        spread = min(_ang_dist(angs[i], angs[(i + 1) % 3]) for i in range(3))
-        if spread < min_spread_deg:
-            continue
-        key = min(t[0] for t in trio)
-        if best is None or key > best[0]:
-            best = (key, trio)
-    if best is None:
-        problems.append(f"no three of the {len(gaps)} free gaps between the {len(cab)} cables are {min_spread_deg:g} deg apart")
-        trio = tuple(sorted(gaps, key=lambda t: t[0], reverse=True)[:3]) or ((0.0, a, 0.0, 0.0, None) for a in (180.0, 300.0, 60.0))
-        trio = tuple(trio)
-        while len(trio) < 3:
-            trio = trio + ((0.0, (trio[-1][1] + 120.0) % 360.0, 0.0, 0.0, None),)
-    else:
-        trio = best[1]
-    # modules A, B, C in order of angle from the back of the foot (180 deg), as the paper's A at 180
-    trio = sorted(trio, key=lambda t: (t[1] - 180.0) % 360.0)
+    trio, problems = _three_modules(gaps, len(cab), min_spread_deg)
     angs = [t[1] for t in trio]
     clear = float(min(_ang_dist(a, c) for a in angs for c in cab))
     clear_mm = None
@@ -162,8 +144,6 @@ def _gap_best(clearance, grid, idx, turns):
 def _layout_over_radii(platform_radius_mm, base_radius_mm, module_radius_mm, marker_z_mm, cable_angles_deg, blocked_deg,
                        min_spread_deg, platform_centre, clearance, turns_deg, min_clearance_mm, radii, first_margin_mm=0.0):
     """:func:`meter_layout` with each module's centre radius chosen too (its docstring)."""
-    from itertools import combinations
-
     cab = np.sort(np.asarray(cable_angles_deg, float) % 360.0)
     grid = np.arange(0.0, 360.0, LAYOUT_STEP_DEG)
     d_cab = np.min(_ang_dist(grid[:, None], cab[None, :]), axis=1)
@@ -191,23 +171,7 @@ def _layout_over_radii(platform_radius_mm, base_radius_mm, module_radius_mm, mar
             continue
         b, r = tried[-1] if tried[-1][0][0] >= min_clearance_mm else max(tried, key=lambda t: t[0][0])
         gaps.append((b[0], b[1], float(d_cab[int(round(b[1] / LAYOUT_STEP_DEG)) % len(grid)]), b[3], b[4], r))
-    best, problems = None, []
-    for trio in combinations(gaps, 3):
-        angs = sorted(t[1] for t in trio)
-        if min(_ang_dist(angs[i], angs[(i + 1) % 3]) for i in range(3)) < min_spread_deg:
-            continue
-        key = min(t[0] for t in trio)
-        if best is None or key > best[0]:
-            best = (key, trio)
-    if best is None:
-        problems.append(f"no three of the {len(gaps)} free gaps between the {len(cab)} cables are {min_spread_deg:g} deg apart")
-        trio = tuple(sorted(gaps, key=lambda t: t[0], reverse=True)[:3]) or tuple(
-            (0.0, a, 0.0, 0.0, None, radii[0]) for a in (180.0, 300.0, 60.0))
-        while len(trio) < 3:
-            trio = trio + ((0.0, (trio[-1][1] + 120.0) % 360.0, 0.0, 0.0, None, radii[0]),)
-    else:
-        trio = best[1]
-    trio = sorted(trio, key=lambda t: (t[1] - 180.0) % 360.0)  # modules A, B, C from the back of the foot (180 deg)
+    trio, problems = _three_modules(gaps, len(cab), min_spread_deg, (radii[0],))
     angs = [t[1] for t in trio]
     clear = float(min(_ang_dist(a, c) for a in angs for c in cab))
     for name, t in zip("ABC", trio):
@@ -219,6 +183,30 @@ def _layout_over_radii(platform_radius_mm, base_radius_mm, module_radius_mm, mar
     angs = tuple(((a + 180.0) % 360.0) - 180.0 for a in angs)
     return MeterLayout(angs, sensor_at(platform_radius_mm, base_radius_mm, module_radius_mm, marker_z_mm, angs, platform_centre,
                                        turned, rads), clear, tuple(problems), turned, float(min(t[0] for t in trio)), rads)
+
+
+def _three_modules(gaps, n_cables, min_spread_deg, tail=()):
+    """The three gaps (score, angle, ...) whose worst score is best among those at least ``min_spread_deg`` apart,
+    as modules A, B, C in order of angle from the back of the foot (180 deg, the paper's A), and the problems:
+    when no three are that far apart, the three best (evenly spaced fillers ``(0, angle, 0, 0, None) + tail`` for
+    missing gaps) and the problem named."""
+    best, problems = None, []
+    for trio in itertools.combinations(gaps, 3):
+        angs = sorted(t[1] for t in trio)
+        if min(_ang_dist(angs[i], angs[(i + 1) % 3]) for i in range(3)) < min_spread_deg:
+            continue
+        key = min(t[0] for t in trio)
+        if best is None or key > best[0]:
+            best = (key, trio)
+    if best is None:
+        problems.append(f"no three of the {len(gaps)} free gaps between the {n_cables} cables are {min_spread_deg:g} deg apart")
+        trio = tuple(sorted(gaps, key=lambda t: t[0], reverse=True)[:3]) or tuple(
+            (0.0, a, 0.0, 0.0, None) + tail for a in (180.0, 300.0, 60.0))
+        while len(trio) < 3:
+            trio = trio + ((0.0, (trio[-1][1] + 120.0) % 360.0, 0.0, 0.0, None) + tail,)
+    else:
+        trio = best[1]
+    return sorted(trio, key=lambda t: (t[1] - 180.0) % 360.0), problems
 
 
 def _best_placement(clearance, grid, idx, turns, tn):
