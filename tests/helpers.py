@@ -93,3 +93,14 @@ def ten_build(name):
     """(record, part set) of one of :data:`TEN_BUILDS` (built once per session)."""
     kw, printer = TEN_BUILDS[name]
     return part_set_of(kw, printer)
+
+
+def mr_foot_poses(rec, n):
+    """The foot's transform (4 x 4, shank frame) at every pose of an n x n grid over the record's ROM, by
+    modern_robotics' product of exponentials of the two axes' twists (independent of designtool's kinematics)."""
+    import modern_robotics as mr
+
+    tw = lambda ax: np.concatenate([ax.omega, ax.nu])  # noqa: E731
+    for a1 in np.radians(np.linspace(*rec.rom_deg["talocrural"], n)):
+        for a2 in np.radians(np.linspace(*rec.rom_deg["subtalar"], n)):
+            yield mr.MatrixExp6(mr.VecTose3(tw(rec.tc) * a1)) @ mr.MatrixExp6(mr.VecTose3(tw(rec.st) * a2))

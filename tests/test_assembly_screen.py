@@ -101,8 +101,6 @@ def test_meter_cable_screen_misses_no_cable_the_meter_base_meets():
     ROM grid (PoE by modern_robotics), points inside the mesh by trimesh. Every cable the mesh meets is one
     the screen blames (the screen may blame more: it covers the splice-bar layer too); the default design is
     clear in both; a man P50 candidate of the optimiser (rings 141 / 146 mm) meets it with every cable."""
-    import modern_robotics as mr
-
     from designtool.cad import cable_screen as CS
     from designtool.cad import hardware as hw
     from designtool.cad.parts import meter as M
@@ -110,25 +108,24 @@ def test_meter_cable_screen_misses_no_cable_the_meter_base_meets():
     from designtool.io.manifest import record_of
     from designtool.patient.ankle import PatientSpec
 
+    from helpers import mr_foot_poses
+
     def truth(rec):
         spec = M.sensor_base(rec)
         m = spec.solid.to_mesh()
         mesh = trimesh.Trimesh(np.asarray(m.vert_properties[:, :3], float), np.asarray(m.tri_verts, np.int64))
         mesh.apply_transform(spec.placements[0])
         r = (rec.actuation.cable_diameter_mm or hw.CABLE_D_MM) / 2 + A.CABLE_CLEARANCE_MM
-        tw = lambda ax: np.concatenate([ax.omega, ax.nu])  # noqa: E731
         hit = set()
         for config in A.CONFIGS:
             base, plat = A.cable_ends(rec, config)
-            for a1 in np.radians(np.linspace(*rec.rom_deg["talocrural"], 5)):
-                for a2 in np.radians(np.linspace(*rec.rom_deg["subtalar"], 5)):
-                    T = mr.MatrixExp6(mr.VecTose3(tw(rec.tc) * a1)) @ mr.MatrixExp6(mr.VecTose3(tw(rec.st) * a2))
-                    for i in range(4):
-                        pts = _tube_points(base[i], T[:3, :3] @ plat[i] + T[:3, 3], r, 400, 12)
-                        lo, hi = mesh.bounds
-                        near = pts[np.all((pts >= lo - 0.1) & (pts <= hi + 0.1), axis=1)]
-                        if len(near) and mesh.contains(near).any():
-                            hit.add(i + 1)
+            for T in mr_foot_poses(rec, 5):
+                for i in range(4):
+                    pts = _tube_points(base[i], T[:3, :3] @ plat[i] + T[:3, 3], r, 400, 12)
+                    lo, hi = mesh.bounds
+                    near = pts[np.all((pts >= lo - 0.1) & (pts <= hi + 0.1), axis=1)]
+                    if len(near) and mesh.contains(near).any():
+                        hit.add(i + 1)
         return hit
 
     default = record_of(build_design())
@@ -144,28 +141,25 @@ def test_meter_cable_screen_misses_no_cable_the_meter_base_meets():
 def _tube_hits(rec, meshes, n=5):
     """{cable} whose tube (radius + the build's 2 mm clearance) over the n x n ROM grid (PoE by modern_robotics)
     has a point inside one of ``meshes`` (trimesh)."""
-    import modern_robotics as mr
-
     from designtool.cad import hardware as hw
 
+    from helpers import mr_foot_poses
+
     r = (rec.actuation.cable_diameter_mm or hw.CABLE_D_MM) / 2 + A.CABLE_CLEARANCE_MM
-    tw = lambda ax: np.concatenate([ax.omega, ax.nu])  # noqa: E731
     hit = set()
     for config in A.CONFIGS:
         base, plat = A.cable_ends(rec, config)
-        for a1 in np.radians(np.linspace(*rec.rom_deg["talocrural"], n)):
-            for a2 in np.radians(np.linspace(*rec.rom_deg["subtalar"], n)):
-                T = mr.MatrixExp6(mr.VecTose3(tw(rec.tc) * a1)) @ mr.MatrixExp6(mr.VecTose3(tw(rec.st) * a2))
-                for i in range(4):
-                    if i + 1 in hit:
-                        continue
-                    pts = _tube_points(base[i], T[:3, :3] @ plat[i] + T[:3, 3], r, 300, 16)
-                    for mesh in meshes:
-                        lo, hi = mesh.bounds
-                        near = pts[np.all((pts >= lo - 0.1) & (pts <= hi + 0.1), axis=1)]
-                        if len(near) and mesh.contains(near).any():
-                            hit.add(i + 1)
-                            break
+        for T in mr_foot_poses(rec, n):
+            for i in range(4):
+                if i + 1 in hit:
+                    continue
+                pts = _tube_points(base[i], T[:3, :3] @ plat[i] + T[:3, 3], r, 300, 16)
+                for mesh in meshes:
+                    lo, hi = mesh.bounds
+                    near = pts[np.all((pts >= lo - 0.1) & (pts <= hi + 0.1), axis=1)]
+                    if len(near) and mesh.contains(near).any():
+                        hit.add(i + 1)
+                        break
     return hit
 
 

@@ -49,18 +49,15 @@ def posts(records):
 def _max_exit_turn_deg(rec, n=29):
     """The largest angle between the post's hole (the platform's z axis: the post turns with it) and the cable
     toward its base eyelet over an n x n ROM grid, PoE by modern_robotics."""
-    import modern_robotics as mr
+    from helpers import mr_foot_poses
 
-    tw = lambda ax: np.concatenate([ax.omega, ax.nu])  # noqa: E731
     worst = 0.0
     for config in PC.CONFIGS:
         base, plat = PC.cable_ends(rec, config)
-        for a1 in np.radians(np.linspace(*rec.rom_deg["talocrural"], n)):
-            for a2 in np.radians(np.linspace(*rec.rom_deg["subtalar"], n)):
-                T = mr.MatrixExp6(mr.VecTose3(tw(rec.tc) * a1)) @ mr.MatrixExp6(mr.VecTose3(tw(rec.st) * a2))
-                for i in range(4):
-                    d = T[:3, :3].T @ (base[i] - (T[:3, :3] @ plat[i] + T[:3, 3]))
-                    worst = max(worst, math.degrees(math.acos(d[2] / np.linalg.norm(d))))
+        for T in mr_foot_poses(rec, n):
+            for i in range(4):
+                d = T[:3, :3].T @ (base[i] - (T[:3, :3] @ plat[i] + T[:3, 3]))
+                worst = max(worst, math.degrees(math.acos(d[2] / np.linalg.norm(d))))
     return worst
 
 
