@@ -146,16 +146,26 @@ def test_the_post_keeps_its_walls_round_the_mouth(posts, name):
     assert M.min_wall_mm(mesh, samples=len(mesh.faces)) >= WALL_MM - 1e-3
 
 
-def test_the_wall_check_can_fail(records, monkeypatch):
-    """A turn the posts are not sized for (45 deg: a wider ROM) widens the mouth past the post's boss: refused by
-    the post's check, naming the mouth; the bound the bolt spacing is sized for holds the default's mouth."""
-    rec = records["default"]
-    assert P.anchor_post(rec).violations == ()
-    assert FL.post_mouth(rec).top_r_mm <= FL.bound_mouth().top_r_mm
-    monkeypatch.setattr(FL, "exit_turn_deg", lambda r, n=FL.FAIRLEAD_GRID_N: 45.0)
-    rec2 = record_of(build_design(PatientSpec()))  # a fresh record: the mouth is memoised per record
-    viol = P.anchor_post(rec2).violations
-    assert viol and all("fairlead mouth" in v for v in viol)
+def test_a_turn_past_the_posts_bound_keeps_the_walls_and_is_said(records):
+    """A design whose cables lean further than the posts are sized for (a reconfigurable size's 132.5 / 180 mm
+    rings: the largest turn, by modern_robotics, past 35 deg) keeps the mouth at the bound: the walls stay >= 2 mm
+    on the mesh, the part builds, and its description names how far the cable passes the mouth (an open limitation,
+    not a refused design); the default's post says nothing of it."""
+    from designtool.design import DesignOptions
+
+    row = (30.0, -145.0, 85.0, -90.0)
+    rec = record_of(build_design(PatientSpec(height_mm=1560.0), DesignOptions(
+        robot_platform_radius_mm=132.5, robot_base_radius_mm=180.0, anchor_angles_deg=(row, row))))
+    turn = _max_exit_turn_deg(rec)
+    assert turn > PC.POST_TURN_BOUND_DEG + 1.0, turn  # else this case shows nothing
+    post = P.anchor_post(rec)
+    assert post.violations == ()
+    mesh = _stl_mesh(post.solid)
+    assert M.min_wall_mm(mesh, samples=len(mesh.faces)) >= WALL_MM - 1e-3
+    said = post.description.split("the cable turns up to ")[1]
+    assert abs(float(said.split(" deg")[0]) - turn) < 1.0  # the 21 x 21 builder's grid against this 29 x 29 one
+    assert "past the fairlead mouth's 35 deg" in said
+    assert "turns up to" not in P.anchor_post(records["default"]).description
 
 
 def test_the_screen_sees_the_same_post(records):

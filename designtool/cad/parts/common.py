@@ -221,7 +221,8 @@ def ring_step_deg(r):
 REF_CABLE = "steel-7x7-3/64"  # the cable an anchor post's mouth is sized for when the design's has no bend figure (or no
 # actuation): the default choice (cables.csv), and the largest tread radius of the 3/64 in rows (parts.fairlead)
 POST_TURN_BOUND_DEG = 35.0  # the largest exit turn the posts' bolt spacing is sized for (measured 30-32 deg over the
-# default ROM for 1280-2500 mm; a larger turn, a wider ROM or a stiffer cable is refused by the post's wall check)
+# default ROM for 1280-2500 mm with the heuristic's rings; the mouth stops here, so a larger turn -- rings of very
+# unequal radii, as reconfigurable sizes and optima have -- leaves over its rim, said in the post's description)
 
 
 @functools.lru_cache(maxsize=None)

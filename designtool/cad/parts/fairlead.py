@@ -43,6 +43,11 @@ class Mouth:
         return self.tread_r_mm * math.sin(math.radians(self.sweep_deg))
 
     @property
+    def over_rim_deg(self):
+        """How far the cable's largest turn passes the mouth's sweep (0 when it always leaves on the curved surface)."""
+        return max(0.0, self.turn_deg - self.sweep_deg)
+
+    @property
     def top_r_mm(self):
         return self.throat_r_mm + self.tread_r_mm * (1.0 - math.cos(math.radians(self.sweep_deg)))
 
@@ -99,7 +104,9 @@ def post_mouth(rec):
     cable = _mouth_cable(rec)
     f = drives.fairlead(cable)
     turn = exit_turn_deg(rec)
-    return Mouth(cable.name, f.tread_r_mm, turn, min(turn + FAIRLEAD_MARGIN_DEG, 89.0))
+    # the sweep stops at the bound the posts are sized for (their walls stay >= 2 mm): a cable turning further
+    # leaves over the mouth's rim by ``Mouth.over_rim_deg`` (reported, an open limitation: docs/parts.md)
+    return Mouth(cable.name, f.tread_r_mm, turn, min(turn + FAIRLEAD_MARGIN_DEG, POST_TURN_BOUND_DEG))
 
 
 @functools.lru_cache(maxsize=None)

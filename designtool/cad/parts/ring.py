@@ -184,7 +184,11 @@ def anchor_post(rec):
                                       (xy[0], xy[1], s.ring_top + clamp), DOWN, ("anchor_post", ring), clamp + t,
                                       washer_head=False, config=config, step=3,
                                       how="heads in the post counterbores, washer and nut under the ring"))
-    return PartSpec("anchor_post", "anchor post: puts the cable exit at the design's anchor point, two M4 bolts (print 4)",
+    what = "anchor post: puts the cable exit at the design's anchor point, two M4 bolts (print 4)"
+    if mouth.over_rim_deg > 0.0:  # the mouth stops at the posts' bound: said where the technician reads the part
+        what += (f"; the cable turns up to {mouth.turn_deg:.1f} deg, {mouth.over_rim_deg:.1f} deg past the fairlead mouth's "
+                 f"{mouth.sweep_deg:g} deg (over its rim at the widest poses: an open limitation, docs/parts.md)")
+    return PartSpec("anchor_post", what,
                     solid, tuple(viol), placements["fixed"] + placements["reconfigurable"], quantity=4,
                     instance_configs=("fixed",) * 4 + ("reconfigurable",) * 4, joints=tuple(joints))
 
