@@ -14,11 +14,15 @@ from designtool.robot.bus import Bus, CommFault
 from designtool.sim import mujoco as S
 
 
-def test_cycle_time_at_100_hz_over_60_s():
+def test_cycle_time_at_100_hz_over_60_s(tmp_path):
+    from designtool.io import files, jsonio, programs
+
     rec = record_from_doc(design_to_doc(build_design()))
     hw = session.Hardware.of(rec)
     prog = S.program_for(rec, P.ProgramSpec("dorsiflexion", hold_s=1.0, reps=28))
-    stream = session.verify_program(rec, {"design_id": rec.design_id, **prog.to_json()})
+    path = tmp_path / "program.json"  # the program file as `designtool program` writes it, read by its strict reader
+    files.atomic_write_text(path, jsonio.dumps(programs.program_doc(rec, prog)))
+    stream = session.verify_program(rec, programs.load_program(path, rec))
     emu = session.sim_emulator(rec, 1)
     with emu, Bus(emu.port_name) as bus:
         session.apply_setup(bus, session.register_plan(hw))
