@@ -261,8 +261,14 @@ def fairlead(cable, turn_deg=EXIT_TURN_DEG):
     if b is None:
         return None
     R = b.critical_min_ratio * cable.diameter_mm / 2.0
+    return Fairlead(cable.name, b.critical_min_ratio, R, float(turn_deg), *flare(R, turn_deg))
+
+
+def flare(tread_r_mm, turn_deg):
+    """(length, flare) in mm of a radiused mouth of tread radius R swept through a: ``R sin a`` along the hole,
+    ``R (1 - cos a)`` outward from its wall."""
     a = math.radians(turn_deg)
-    return Fairlead(cable.name, b.critical_min_ratio, R, float(turn_deg), R * math.sin(a), R * (1.0 - math.cos(a)))
+    return tread_r_mm * math.sin(a), tread_r_mm * (1.0 - math.cos(a))
 
 
 def cable_bend_check(cable, winding_diameter_mm):

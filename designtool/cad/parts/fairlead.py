@@ -40,7 +40,7 @@ class Mouth:
 
     @property
     def length_mm(self):
-        return self.tread_r_mm * math.sin(math.radians(self.sweep_deg))
+        return drives.flare(self.tread_r_mm, self.sweep_deg)[0]
 
     @property
     def over_rim_deg(self):
@@ -49,7 +49,7 @@ class Mouth:
 
     @property
     def top_r_mm(self):
-        return self.throat_r_mm + self.tread_r_mm * (1.0 - math.cos(math.radians(self.sweep_deg)))
+        return self.throat_r_mm + drives.flare(self.tread_r_mm, self.sweep_deg)[1]
 
     def profile(self, top_z, bottom_z=-1.0):
         """(radius, z) of the hole's wall from ``bottom_z`` up to the top: the throat, then the torus a vertex
