@@ -265,6 +265,45 @@ def _post_notches(rec, origin_xy, stretch_x=0.0, name="post notch", plate_len=No
     return out
 
 
+FOREFOOT_FSR_BACK_MM = 35.0  # a forefoot FSR's nominal centre behind the plate's front end, at +-W/4 (under the
+# first and fifth metatarsal heads)
+FSR_SHIFT_MAX_MM = 15.0  # the most a forefoot FSR moves from its nominal place to clear a post notch (decision:
+# docs/parts.md "Forefoot FSRs clear of the post notches")
+FSR_SHIFT_STEP_MM = 2.5
+
+
+def _fsr_shifts():
+    """The (dx, dy) offsets a forefoot FSR may take (mm), nearest first (ties: along the foot first, then by value)."""
+    n = int(round(FSR_SHIFT_MAX_MM / FSR_SHIFT_STEP_MM))
+    ks = [(i * FSR_SHIFT_STEP_MM, j * FSR_SHIFT_STEP_MM) for i in range(-n, n + 1) for j in range(-n, n + 1)]
+    ks = [k for k in ks if math.hypot(*k) <= FSR_SHIFT_MAX_MM + 1e-9]
+    return sorted(ks, key=lambda k: (math.hypot(*k), abs(k[1]), k[0], k[1]))
+
+
+def forefoot_fsr_centres(sg, notches, head):
+    """The two forefoot FSR pockets' centres (plate frame): each at its nominal place (``FOREFOOT_FSR_BACK_MM``
+    behind the front end, y = +-W/4) unless a post notch, the tongue's head recess or the other pocket leaves it
+    under a wall there; then the nearest offset within ``FSR_SHIFT_MAX_MM`` that keeps every wall (the plate's
+    side edges too). None fits: the nominal place (the part's check names the clash)."""
+    W, Lf = sg.W, sg.Lf
+    r = hw.FSR_POCKET_D / 2
+    out = []
+    for i, sy in enumerate((1, -1)):
+        x0, y0 = Lf - FOREFOOT_FSR_BACK_MM, sy * W / 4
+        for dx, dy in _fsr_shifts():
+            p = (x0 + dx, y0 + dy)
+            pocket = g.hole("probe", p, hw.FSR_POCKET_D)
+            if W / 2 - abs(p[1]) - r < hw.MIN_WALL_MM or Lf - p[0] - r < hw.MIN_WALL_MM:
+                continue
+            others = [head] + [g.hole("probe", q, hw.FSR_POCKET_D) for q in out]
+            if not g.cross_violations("", [pocket], others + list(notches)):
+                break
+        else:
+            p = (x0, y0)
+        out.append(p)
+    return out
+
+
 def _fsr(name, p, end):
     """FSR pocket at ``p`` and its tail channel (top face) straight to ``end``, beyond a plate edge
     that it meets square (no sliver)."""
@@ -399,23 +438,37 @@ def sole_plate_heel(rec):
                     solid, tuple(viol), (translation(ox, oy, s.sole_bot),), joints=tuple(joints)), marks=engr)
 
 
-def sole_plate_fore(rec):
-    """Forefoot plate: two FSR pockets (first and fifth metatarsal heads) with tail channels, and a
-    tongue (upper half) with a slot over the heel plate's two M4 bolts (foot-length adjustment)."""
+def _fore_features(rec):
+    """The fore plate's cuts in its frame: the sole geometry, the tongue's slot and head recess, the post notches
+    (stretched over the foot-length travel) and the plate's origin (shank frame)."""
     sg = sole_geometry(rec)
-    s = stack(rec)
-    t = hw.SOLE_T
-    W, Lf = sg.W, sg.Lf
-    solid = g.prism(_sole_outline(sg, False), t)
-    solid = solid - g.box([-1, -W, -1], [sg.lap, W, t / 2])
     xf_nom = sg.xf_lo + sg.travel / 2
     u_lo = sg.heel_bolts[0] - (sg.xf_lo + sg.travel)
     u_hi = sg.heel_bolts[1] - sg.xf_lo
     slot = g.Cut("tongue slot", (u_lo, 0.0), (u_hi, 0.0), hw.M4.clearance_d / 2)
     head = g.Cut("tongue slot head recess", (u_lo, 0.0), (u_hi, 0.0), hw.M4.button_d / 2 + hw.FIT_MM)
-    fsr = [_fsr(f"forefoot FSR {i + 1}", (Lf - 35.0, sy * W / 4), (Lf + 1.0, sy * W / 4)) for i, sy in enumerate((1, -1))]
     ox, oy = sole_origin(rec)
     notches = _post_notches(rec, np.array([ox + xf_nom, oy]), stretch_x=sg.travel / 2, plate_len=sg.Lf)
+    return sg, xf_nom, slot, head, notches, (ox, oy)
+
+
+def forefoot_fsr_places(rec):
+    """The forefoot FSR pockets' centres in the fore plate's frame (mm): :func:`forefoot_fsr_centres`."""
+    sg, _, _, head, notches, _ = _fore_features(rec)
+    return forefoot_fsr_centres(sg, notches, head)
+
+
+def sole_plate_fore(rec):
+    """Forefoot plate: two FSR pockets (first and fifth metatarsal heads) with tail channels, and a
+    tongue (upper half) with a slot over the heel plate's two M4 bolts (foot-length adjustment)."""
+    sg, xf_nom, slot, head, notches, (ox, oy) = _fore_features(rec)
+    s = stack(rec)
+    t = hw.SOLE_T
+    W, Lf = sg.W, sg.Lf
+    u_lo, u_hi = slot.p0[0], slot.p1[0]
+    solid = g.prism(_sole_outline(sg, False), t)
+    solid = solid - g.box([-1, -W, -1], [sg.lap, W, t / 2])
+    fsr = [_fsr(f"forefoot FSR {i + 1}", p, (Lf + 1.0, p[1])) for i, p in enumerate(forefoot_fsr_centres(sg, notches, head))]
     feats = [head] + [p for p, _ in fsr]
     viol = g.pair_violations("sole_plate_fore", feats) + g.cross_violations("sole_plate_fore", feats, notches)
     if u_lo - slot.r < hw.MIN_WALL_MM or u_hi + slot.r > sg.lap - hw.MIN_WALL_MM:
