@@ -386,6 +386,13 @@ def mesh_and_solid(solid, simplify_mm=1e-3):
     return tm, simple
 
 
+def min_walls(a_cuts, b_cuts):
+    """The thinnest wall from each cut of ``a_cuts`` to any of ``b_cuts`` (mm; inf when ``b_cuts`` is empty)."""
+    if not b_cuts:
+        return np.full(len(a_cuts), np.inf)
+    return _walls(list(a_cuts), list(b_cuts)).min(1)
+
+
 def cross_violations(part, a_cuts, b_cuts, min_wall=hw.MIN_WALL_MM):
     """Walls under ``min_wall`` between each cut of ``a_cuts`` and each of ``b_cuts`` (not within a list)."""
     W = _walls(list(a_cuts), list(b_cuts))

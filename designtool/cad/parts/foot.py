@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 
 import manifold3d as m3
@@ -272,12 +273,13 @@ FSR_SHIFT_MAX_MM = 15.0  # the most a forefoot FSR moves from its nominal place 
 FSR_SHIFT_STEP_MM = 2.5
 
 
-def _fsr_shifts():
+@functools.lru_cache(maxsize=8)
+def _fsr_shifts(max_mm, step_mm):
     """The (dx, dy) offsets a forefoot FSR may take (mm), nearest first (ties: along the foot first, then by value)."""
-    n = int(round(FSR_SHIFT_MAX_MM / FSR_SHIFT_STEP_MM))
-    ks = [(i * FSR_SHIFT_STEP_MM, j * FSR_SHIFT_STEP_MM) for i in range(-n, n + 1) for j in range(-n, n + 1)]
-    ks = [k for k in ks if math.hypot(*k) <= FSR_SHIFT_MAX_MM + 1e-9]
-    return sorted(ks, key=lambda k: (math.hypot(*k), abs(k[1]), k[0], k[1]))
+    n = int(round(max_mm / step_mm))
+    ks = [(i * step_mm, j * step_mm) for i in range(-n, n + 1) for j in range(-n, n + 1)]
+    ks = [k for k in ks if math.hypot(*k) <= max_mm + 1e-9]
+    return np.array(sorted(ks, key=lambda k: (math.hypot(*k), abs(k[1]), k[0], k[1])))
 
 
 def forefoot_fsr_centres(sg, notches, head):
@@ -287,21 +289,29 @@ def forefoot_fsr_centres(sg, notches, head):
     side edges too). None fits: the nominal place (the part's check names the clash)."""
     W, Lf = sg.W, sg.Lf
     r = hw.FSR_POCKET_D / 2
+    shifts = _fsr_shifts(FSR_SHIFT_MAX_MM, FSR_SHIFT_STEP_MM)
+    fixed = [head] + list(notches)
     out = []
-    for i, sy in enumerate((1, -1)):
+    for sy in (1, -1):
         x0, y0 = Lf - FOREFOOT_FSR_BACK_MM, sy * W / 4
-        for dx, dy in _fsr_shifts():
-            p = (x0 + dx, y0 + dy)
-            pocket = g.hole("probe", p, hw.FSR_POCKET_D)
-            if W / 2 - abs(p[1]) - r < hw.MIN_WALL_MM or Lf - p[0] - r < hw.MIN_WALL_MM:
-                continue
-            others = [head] + [g.hole("probe", q, hw.FSR_POCKET_D) for q in out]
-            if not g.cross_violations("", [pocket], others + list(notches)):
-                break
-        else:
-            p = (x0, y0)
-        out.append(p)
+        nominal = g.hole("probe", (x0, y0), hw.FSR_POCKET_D)
+        if W / 2 - abs(y0) - r >= hw.MIN_WALL_MM and _min_wall(nominal, fixed + _pockets(out)) >= hw.MIN_WALL_MM - 1e-9:
+            out.append((x0, y0))  # the usual case: one wall test
+            continue
+        cands = [g.hole("probe", (x0 + dx, y0 + dy), hw.FSR_POCKET_D) for dx, dy in shifts]
+        ok = (W / 2 - np.abs(y0 + shifts[:, 1]) - r >= hw.MIN_WALL_MM) & (Lf - (x0 + shifts[:, 0]) - r >= hw.MIN_WALL_MM)
+        ok &= g.min_walls(cands, fixed + _pockets(out)) >= hw.MIN_WALL_MM - 1e-9  # all candidates in one distance matrix
+        k = int(np.argmax(ok)) if ok.any() else None
+        out.append((x0, y0) if k is None else (x0 + float(shifts[k, 0]), y0 + float(shifts[k, 1])))
     return out
+
+
+def _pockets(centres):
+    return [g.hole("probe", q, hw.FSR_POCKET_D) for q in centres]
+
+
+def _min_wall(cut, others):
+    return float(g.min_walls([cut], others)[0])
 
 
 def _fsr(name, p, end):
