@@ -294,13 +294,15 @@ def forefoot_fsr_centres(sg, notches, head):
     out = []
     for sy in (1, -1):
         x0, y0 = Lf - FOREFOOT_FSR_BACK_MM, sy * W / 4
-        nominal = g.hole("probe", (x0, y0), hw.FSR_POCKET_D)
-        if W / 2 - abs(y0) - r >= hw.MIN_WALL_MM and _min_wall(nominal, fixed + _pockets(out)) >= hw.MIN_WALL_MM - 1e-9:
+        others = fixed + _pockets(out)
+        walls = g.min_walls([g.hole("probe", (x0, y0), hw.FSR_POCKET_D)], others, each=True)[0]
+        if W / 2 - abs(y0) - r >= hw.MIN_WALL_MM and walls.min(initial=np.inf) >= hw.MIN_WALL_MM - 1e-9:
             out.append((x0, y0))  # the usual case: one wall test
             continue
+        near = [c for c, w in zip(others, walls) if w < FSR_SHIFT_MAX_MM + hw.MIN_WALL_MM]  # the others are clear of every candidate
         cands = [g.hole("probe", (x0 + dx, y0 + dy), hw.FSR_POCKET_D) for dx, dy in shifts]
         ok = (W / 2 - np.abs(y0 + shifts[:, 1]) - r >= hw.MIN_WALL_MM) & (Lf - (x0 + shifts[:, 0]) - r >= hw.MIN_WALL_MM)
-        ok &= g.min_walls(cands, fixed + _pockets(out)) >= hw.MIN_WALL_MM - 1e-9  # all candidates in one distance matrix
+        ok &= g.min_walls(cands, near) >= hw.MIN_WALL_MM - 1e-9  # all candidates in one distance matrix
         k = int(np.argmax(ok)) if ok.any() else None
         out.append((x0, y0) if k is None else (x0 + float(shifts[k, 0]), y0 + float(shifts[k, 1])))
     return out
@@ -308,10 +310,6 @@ def forefoot_fsr_centres(sg, notches, head):
 
 def _pockets(centres):
     return [g.hole("probe", q, hw.FSR_POCKET_D) for q in centres]
-
-
-def _min_wall(cut, others):
-    return float(g.min_walls([cut], others)[0])
 
 
 def _fsr(name, p, end):
