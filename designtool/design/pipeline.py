@@ -19,7 +19,7 @@ from ..mechanism import actuation, collision, loads, statics, synthesis, turmell
 from ..patient.ankle import AnkleModel, PatientSpec, build_ankle_model
 from ..patient import anthropometry
 
-DEFAULT_MAX_STROKE_MM = 100.0  # documented default actuator stroke budget per cable
+DEFAULT_MAX_STROKE_MM = 150.0  # the stroke the printed drum and unit carry (docs/actuation.md "The stroke budget")
 METHOD = "turmell-bot/1"
 # input ranges of a fixed printed size: a robot ring radius below 10 mm cannot hold a foot (1e-320 mm was
 # taken and then blamed on the axes), a ring hole step below 0.1 deg is no step (1e-320 overflowed the
