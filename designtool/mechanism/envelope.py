@@ -62,10 +62,32 @@ _PAIRS = np.array(list(itertools.combinations(range(8), 2)))  # (28, 2) the edge
 _FEAS_TOL = 1e-9
 
 
-def _dot3(r, w):
-    """``sum_i r[p, k, c, i] w[p, c, i]`` for i < 3 (P, K, C): written out (numpy's einsum of this pattern
-    runs a slow strided loop: 14x the time; so do the other products of this module, written out too)."""
-    return r[..., 0] * w[:, None, :, 0] + r[..., 1] * w[:, None, :, 1] + r[..., 2] * w[:, None, :, 2]
+# the candidate tables in the layout of the solver (candidate-major, poses innermost): slot i of candidate c
+# reads cable _ROWS[c, i]; its right-hand side is row _RHS[c, i] of (-T_p, t_min - T_p) stacked (8, ...)
+_RHS = _ROWS + 4 * (1 - _HIGH.astype(int))  # (28, 3)
+_NEG_HIGH = [(-_HIGH[:, i])[:, None] for i in range(3)]  # c2 of the Cramer systems, (28, 1) each
+_VERTS = np.array([k for k, (i, j) in enumerate(_PAIRS) if j != i + 4])  # 24 vertex pairs; (i, i + 4) are
+# parallel lines (G_{i+4} = -G_i: det = -(ab) + ab = 0 exactly, never a vertex) and are skipped
+
+
+def _particular(A, bb):
+    """The shared factorization of the structure (P, 2, n) and loads bb (P, K, 2): the rank test (P,), the
+    orthonormal null basis N (P, n, 2) (SVD) and the minimum-norm solutions T_p (P, K, n) of ``A T = -b``."""
+    _, s, Vt = np.linalg.svd(A)
+    rank_ok = s[:, 1] > 1e-9 * np.maximum(s[:, 0], 1e-300)
+    N = np.swapaxes(Vt[:, 2:, :], -1, -2)  # (P, 4, 2) orthonormal null basis
+    AAt = np.where(rank_ok[:, None, None], A @ np.swapaxes(A, -1, -2), np.eye(2))
+    y = np.linalg.solve(AAt[:, None], bb[..., None])[..., 0]  # (P, K, 2)
+    Tp = -(y[..., 0, None] * A[:, None, 0, :] + y[..., 1, None] * A[:, None, 1, :])  # (P, K, 4) minimum-norm solutions
+    return rank_ok, N, Tp
+
+
+def _check_structure(A, b):
+    A = np.asarray(A, float)
+    b = np.asarray(b, float)
+    if A.ndim != 3 or A.shape[1:] != (2, 4) or b.shape[0] != A.shape[0] or b.shape[-1] != 2 or b.ndim not in (2, 3):
+        raise ValueError(f"structure: need A (P, 2, 4) and b (P, 2) or (P, K, 2), got {A.shape} and {b.shape}")
+    return A, b
 
 
 def min_peak_tensions(A, b, t_min):
@@ -75,42 +97,49 @@ def min_peak_tensions(A, b, t_min):
     Returns ``(peak, T)`` shaped (P,) and (P, 4) (or (P, K), (P, K, 4)); ``peak = inf`` and
     ``T = nan`` where no T >= t_min exists or A has rank < 2. See the module doc for the method.
     """
-    A = np.asarray(A, float)
-    b = np.asarray(b, float)
+    A, b = _check_structure(A, b)
     single = b.ndim == 2
-    if A.ndim != 3 or A.shape[1:] != (2, 4) or b.shape[0] != A.shape[0] or b.shape[-1] != 2 or b.ndim not in (2, 3):
-        raise ValueError(f"structure: need A (P, 2, 4) and b (P, 2) or (P, K, 2), got {A.shape} and {b.shape}")
     bb = b[:, None, :] if single else b  # (P, K, 2)
-    _, s, Vt = np.linalg.svd(A)
-    rank_ok = s[:, 1] > 1e-9 * np.maximum(s[:, 0], 1e-300)
-    N = np.swapaxes(Vt[:, 2:, :], -1, -2)  # (P, 4, 2) orthonormal null basis
-    AAt = np.where(rank_ok[:, None, None], A @ np.swapaxes(A, -1, -2), np.eye(2))
-    y = np.linalg.solve(AAt[:, None], bb[..., None])[..., 0]  # (P, K, 2)
-    Tp = -(y[..., 0, None] * A[:, None, 0, :] + y[..., 1, None] * A[:, None, 1, :])  # (P, K, 4) minimum-norm solutions
-    # candidate systems M (lam0, lam1, t) = r with M's columns c0, c1 (null basis rows of the 3 cables)
-    # and c2 = -high; Cramer: lam0 = r . (c1 x c2) / D, lam1 = r . (c2 x c0) / D, t = r . (c0 x c1) / D
-    Nr = N[:, _ROWS, :]  # (P, 28, 3, 2)
-    c0, c1 = Nr[..., 0], Nr[..., 1]
-    c2 = np.broadcast_to(-_HIGH, c0.shape)
-    u0, u1, u2 = np.cross(c1, c2), np.cross(c2, c0), np.cross(c0, c1)  # (P, 28, 3)
-    D = np.einsum("pci,pci->pc", c0, u0)
-    ok = (np.abs(D) > _DET_TOL) & rank_ok[:, None]
-    Ds = np.where(ok, D, 1.0)
-    Tr = Tp[:, :, _ROWS]  # (P, K, 28, 3)
-    r = np.where(_HIGH > 0, -Tr, t_min - Tr)
-    l0, l1, t = (_dot3(r, u / Ds[..., None]) for u in (u0, u1, u2))
-    # the three chosen cables sit at t_min or t by construction; check t >= t_min and the fourth cable
-    No = N[:, _OTHER, :]  # (P, 28, 2)
-    To = Tp[:, :, _OTHER] + No[:, None, :, 0] * l0 + No[:, None, :, 1] * l1
-    tol = _FEAS_TOL * (np.abs(Tp).max(-1) + abs(t_min) + 1.0)[..., None]
-    feas = ok[:, None, :] & (t >= t_min - tol) & (To >= t_min - tol) & (To <= t + tol)
-    tt = np.where(feas, t, np.inf)
-    k = np.argmin(tt, -1)[..., None]
-    peak = np.take_along_axis(tt, k, -1)[..., 0]
-    lam = np.stack([np.take_along_axis(l0, k, -1)[..., 0], np.take_along_axis(l1, k, -1)[..., 0]], -1)  # (P, K, 2)
-    best = Tp + (lam[..., 0, None] * N[:, None, :, 0] + lam[..., 1, None] * N[:, None, :, 1])
-    best = np.where(np.isfinite(peak)[..., None], best, np.nan)
+    rank_ok, N, Tp = _particular(A, bb)
+    peak, best, _ = _vertex_solve(rank_ok, N, Tp, t_min)
     return (peak[:, 0], best[:, 0]) if single else (peak, best)
+
+
+def _vertex_solve(rank_ok, N, Tp, t_min):
+    """The vertex enumeration of the module doc on a factorization (:func:`_particular`): peak (P, K), the
+    distribution (P, K, 4) and ``T_p`` cable-major (4, K, P). Arrays are candidate-major with the poses
+    innermost, so that every product is one contiguous pass (the arithmetic, term by term, is that of the
+    candidate systems written out: M (lam0, lam1, t) = r with M's columns c0, c1 (null basis rows of the
+    3 cables) and c2 = -high; Cramer: lam0 = r . (c1 x c2) / D, lam1 = r . (c2 x c0) / D, t = r . (c0 x c1) / D)."""
+    n0, n1 = np.ascontiguousarray(N[:, :, 0].T), np.ascontiguousarray(N[:, :, 1].T)  # (4, P)
+    c0 = [n0[_ROWS[:, i]] for i in range(3)]  # (28, P) each
+    c1 = [n1[_ROWS[:, i]] for i in range(3)]
+    c2 = _NEG_HIGH
+    u0 = (c1[1] * c2[2] - c1[2] * c2[1], c1[2] * c2[0] - c1[0] * c2[2], c1[0] * c2[1] - c1[1] * c2[0])  # c1 x c2
+    u1 = (c2[1] * c0[2] - c2[2] * c0[1], c2[2] * c0[0] - c2[0] * c0[2], c2[0] * c0[1] - c2[1] * c0[0])  # c2 x c0
+    u2 = (c0[1] * c1[2] - c0[2] * c1[1], c0[2] * c1[0] - c0[0] * c1[2], c0[0] * c1[1] - c0[1] * c1[0])  # c0 x c1
+    D = c0[0] * u0[0] + c0[1] * u0[1] + c0[2] * u0[2]
+    ok = (np.abs(D) > _DET_TOL) & rank_ok
+    Ds = np.where(ok, D, 1.0)
+    TpT = np.ascontiguousarray(Tp.transpose(2, 1, 0))  # (4, K, P)
+    R8 = np.concatenate([-TpT, t_min - TpT])  # (8, K, P): the right-hand side of a cable at t (high) or t_min (low)
+    r = [R8[_RHS[:, i]] for i in range(3)]  # (28, K, P) each
+    l0, l1, t = ((r[0] * (u[0] / Ds)[:, None] + r[1] * (u[1] / Ds)[:, None]) + r[2] * (u[2] / Ds)[:, None]
+                 for u in (u0, u1, u2))
+    # the three chosen cables sit at t_min or t by construction; check t >= t_min and the fourth cable
+    To = (TpT[_OTHER] + n0[_OTHER][:, None] * l0) + n1[_OTHER][:, None] * l1
+    tol = _FEAS_TOL * (np.abs(TpT).max(0) + abs(t_min) + 1.0)  # (K, P)
+    lo = t_min - tol
+    feas = (t >= lo) & (To >= lo) & (To <= t + tol)
+    feas &= ok[:, None]
+    tt = np.where(feas, t, np.inf)
+    k = np.argmin(tt, 0)[None]
+    peak = np.take_along_axis(tt, k, 0)[0]  # (K, P)
+    lam0, lam1 = np.take_along_axis(l0, k, 0)[0].T, np.take_along_axis(l1, k, 0)[0].T  # (P, K)
+    best = Tp + (lam0[..., None] * N[:, None, :, 0] + lam1[..., None] * N[:, None, :, 1])
+    peak = peak.T
+    best = np.where(np.isfinite(peak)[..., None], best, np.nan)
+    return peak, best, TpT
 
 
 def _zonotope(A):
@@ -248,12 +277,14 @@ class EnvelopeResult:
 def hold_envelope(A, b_gravity, tc_nmm, st_nmm, t_min, t_max):
     """Required peak tension at every pose (A (P, 2, 4), gravity load b (P, 2)) and every corner of
     the therapy box; loads ``b = b_gravity + corner``. The distribution is the least-squares one among
-    the min-peak solutions (:func:`least_squares_min_peak`), so per-cable figures (RMS) are defined."""
+    the min-peak solutions (:func:`least_squares_min_peak`), so per-cable figures (RMS) are defined. Both
+    solvers share one factorization of A (:func:`_particular`)."""
     bg = np.asarray(b_gravity, float)
     C = corners(tc_nmm, st_nmm)
-    b = bg[:, None, :] + C[None]
-    peak, T = min_peak_tensions(A, b, t_min)
-    T = least_squares_min_peak(A, b, t_min, peak, T)
+    A, b = _check_structure(A, bg[:, None, :] + C[None])
+    rank_ok, N, Tp = _particular(A, b)
+    peak, T, TpT = _vertex_solve(rank_ok, N, Tp, t_min)
+    T = _least_squares(rank_ok, N, Tp, TpT, t_min, peak, T)
     return EnvelopeResult(peak, T, C, float(t_min), float(t_max))
 
 
@@ -265,35 +296,40 @@ def least_squares_min_peak(A, b, t_min, peak, T_fallback):
     foot of the perpendicular on one of the 8 edge lines, or a vertex (two lines), whichever is feasible
     and nearest. A (P, 2, 4), b (P, K, 2), peak (P, K); where none is found within rounding (or the load
     is not held) ``T_fallback`` (the vertex solver's) is kept."""
-    A = np.asarray(A, float)
-    b = np.asarray(b, float)
-    _, s, Vt = np.linalg.svd(A)
-    N = np.swapaxes(Vt[:, 2:, :], -1, -2)  # (P, 4, 2)
-    rank_ok = s[:, 1] > 1e-9 * np.maximum(s[:, 0], 1e-300)
-    AAt = np.where(rank_ok[:, None, None], A @ np.swapaxes(A, -1, -2), np.eye(2))
-    y = np.linalg.solve(AAt[:, None], b[..., None])[..., 0]
-    Tp = -(y[..., 0, None] * A[:, None, 0, :] + y[..., 1, None] * A[:, None, 1, :])  # (P, K, 4)
-    pk = np.where(np.isfinite(peak), peak, 0.0)
-    G = np.concatenate([N, -N], 1)  # (P, 8, 2): G lam <= h
-    h = np.concatenate([pk[..., None] - Tp, Tp - t_min], -1)  # (P, K, 8)
-    g2 = np.einsum("pci,pci->pc", G, G)
+    A, b = _check_structure(A, b)
+    rank_ok, N, Tp = _particular(A, b)
+    return _least_squares(rank_ok, N, Tp, np.ascontiguousarray(Tp.transpose(2, 1, 0)), t_min, peak, T_fallback)
+
+
+def _least_squares(rank_ok, N, Tp, TpT, t_min, peak, T_fallback):
+    """:func:`least_squares_min_peak` on a factorization (``TpT`` = T_p cable-major (4, K, P)). Candidates
+    (origin, 8 feet, the 24 vertices of non-parallel line pairs) are candidate-major with the poses
+    innermost; the constraints ``G lam <= h`` are tested one line at a time over all candidates."""
+    n0, n1 = np.ascontiguousarray(N[:, :, 0].T), np.ascontiguousarray(N[:, :, 1].T)  # (4, P)
+    pk = np.where(np.isfinite(peak), peak, 0.0).T  # (K, P)
+    G0, G1 = np.concatenate([n0, -n0]), np.concatenate([n1, -n1])  # (8, P): G lam <= h
+    h = np.concatenate([pk - TpT, TpT - t_min])  # (8, K, P)
+    g2 = G0 * G0 + G1 * G1
     g2 = np.where(g2 > 1e-300, g2, 1.0)
-    feet = h[..., None] / g2[:, None, :, None] * G[:, None, :, :]  # (P, K, 8, 2) feet of the perpendiculars
-    Gj, Gk = G[:, _PAIRS[:, 0], :], G[:, _PAIRS[:, 1], :]  # (P, 28, 2): the vertices' two lines
-    det = Gj[..., 0] * Gk[..., 1] - Gj[..., 1] * Gk[..., 0]
+    q = h / g2[:, None]
+    F0, F1 = q * G0[:, None], q * G1[:, None]  # (8, K, P) feet of the perpendiculars
+    j, k = _PAIRS[_VERTS, 0], _PAIRS[_VERTS, 1]
+    Gj0, Gj1, Gk0, Gk1 = G0[j], G1[j], G0[k], G1[k]  # (24, P): the vertices' two lines
+    det = Gj0 * Gk1 - Gj1 * Gk0
     ok = np.abs(det) > 1e-12
-    d = np.where(ok, det, 1.0)[:, None, :]
-    hj, hk = h[..., _PAIRS[:, 0]], h[..., _PAIRS[:, 1]]  # (P, K, 28)
-    l0 = (Gk[:, None, :, 1] * hj - Gj[:, None, :, 1] * hk) / d
-    l1 = (-Gk[:, None, :, 0] * hj + Gj[:, None, :, 0] * hk) / d
-    verts = np.where(ok[:, None, :, None], np.stack([l0, l1], -1), np.nan)  # (P, K, 28, 2)
-    L = np.concatenate([np.zeros(Tp.shape[:2] + (1, 2)), feet, verts], 2)  # (P, K, C, 2): origin, feet, vertices
-    viol = (L[..., 0, None] * G[:, None, None, :, 0] + L[..., 1, None] * G[:, None, None, :, 1]) - h[:, :, None, :]  # (P, K, C, 8)
-    tol = 1e-9 * (np.abs(Tp).max(-1) + abs(t_min) + np.abs(pk) + 1.0)  # (P, K)
-    feas = np.all(viol <= tol[..., None, None], -1) & np.all(np.isfinite(L), -1)
-    norm = np.where(feas, np.sum(np.square(np.nan_to_num(L)), -1), np.inf)
-    m = np.argmin(norm, -1)
-    lam = np.take_along_axis(L, m[..., None, None], 2)[:, :, 0, :]
-    T = Tp + (lam[..., 0, None] * N[:, None, :, 0] + lam[..., 1, None] * N[:, None, :, 1])
-    use = np.isfinite(peak) & rank_ok[:, None] & np.isfinite(np.take_along_axis(norm, m[..., None], -1)[..., 0])
+    d = np.where(ok, det, 1.0)[:, None]
+    hj, hk = h[j], h[k]  # (24, K, P)
+    V0 = np.where(ok[:, None], (Gk1[:, None] * hj - Gj1[:, None] * hk) / d, np.nan)
+    V1 = np.where(ok[:, None], ((-Gk0)[:, None] * hj + Gj0[:, None] * hk) / d, np.nan)
+    zero = np.zeros((1,) + pk.shape)
+    L0, L1 = np.concatenate([zero, F0, V0]), np.concatenate([zero, F1, V1])  # (C, K, P): origin, feet, vertices
+    tol = 1e-9 * (np.abs(TpT).max(0) + abs(t_min) + np.abs(pk) + 1.0)  # (K, P)
+    feas = np.isfinite(L0) & np.isfinite(L1)
+    for c in range(8):
+        feas &= (L0 * G0[c] + L1 * G1[c]) - h[c] <= tol
+    norm = np.where(feas, L0 * L0 + L1 * L1, np.inf)
+    m = np.argmin(norm, 0)[None]
+    lam0, lam1 = np.take_along_axis(L0, m, 0)[0].T, np.take_along_axis(L1, m, 0)[0].T  # (P, K)
+    T = Tp + (lam0[..., None] * N[:, None, :, 0] + lam1[..., None] * N[:, None, :, 1])
+    use = np.isfinite(peak) & rank_ok[:, None] & np.isfinite(np.take_along_axis(norm, m, 0)[0].T)
     return np.where(use[..., None], T, T_fallback)
