@@ -220,16 +220,16 @@ def build_design(spec: PatientSpec = PatientSpec(), options: DesignOptions = Des
     (a, b), (c, d) = rom["talocrural"], rom["subtalar"]
     poses = ((0.0, 0.0), (a, c), (a, d), (b, c), (b, d), *extra)
     t1, t2 = synthesis.rom_grid(rom, options.grid_n)
-    lengths = layout.cable_lengths(t1, t2)
-    neutral = layout.cable_lengths(0.0, 0.0)[0]
-    moments = layout.moment_arms(t1, t2)
+    kin, kin0 = layout.kinematics(t1, t2), layout.kinematics(0.0, 0.0)  # the chain on the grid and at neutral, once
+    lengths, neutral, moments = kin.lengths, kin0.lengths[0], kin.moments
     ant = synthesis.antagonism(moments)
     load = loads.patient_load(options.load_case, model.patient.height_mm, model.patient.sex, model.foot_length_mm,
                               model.ankle_height_mm, layout.platform_z_mm)
-    act = actuation.size_actuators(turmell.TurmellBot(layout, rom), np.stack([t1, t2], -1), load, options.actuation)
+    act = actuation.size_actuators(turmell.TurmellBot(layout, rom), np.stack([t1, t2], -1), load, options.actuation,
+                                   kin, kin0)
     s = model.sensor
     coronal = collision.coronal_section(model.patient.height_mm, *sensor_radii, model.proportions)
-    clear = collision.clearance_3d(layout, model.r1, s.pm0, coronal.body_radius_mm, t1, t2, clearance_mm)
+    clear = collision.clearance_3d(layout, model.r1, s.pm0, coronal.body_radius_mm, t1, t2, clearance_mm, kin.anchors)
     stroke = lengths.max(0) - lengths.min(0)
     rom_max = max(abs(a), abs(b))
     n_bad = int(np.sum(~ant["antagonistic"]))
@@ -256,7 +256,7 @@ def build_design(spec: PatientSpec = PatientSpec(), options: DesignOptions = Des
     )
     did = _design_id(model, rom, poses, clearance_mm, max_stroke_mm, options)
     return Design(model, layout, options, poses, neutral, lengths.min(0), lengths.max(0), coronal, clear,
-                  layout.moment_arms(0.0, 0.0)[0], checks, did, act)
+                  kin0.moments[0], checks, did, act)
 
 
 def load_checks(act: actuation.Actuation):

@@ -410,7 +410,7 @@ class ActuationOptions:
         return float(np.exp(self.sheath_friction * np.radians(self.sheath_wrap_deg)))
 
 
-def length_hessian(layout, t1, t2):
+def length_hessian(layout, t1, t2, kin=None):
     """(n, 4, 2, 2) ``d2 L_i / dtheta_j dtheta_k`` of the cable lengths (mm/rad^2).
 
     With ``p(theta)`` a platform anchor moved by the PoE, ``dp/dtheta_j = w_j x p + v_j`` (spatial
@@ -419,8 +419,8 @@ def length_hessian(layout, t1, t2):
     ``d2L = (dp_j . dp_k - (u . dp_j)(u . dp_k)) / L + u . d2p_jk``.
     """
     t1, t2 = np.atleast_1d(t1), np.atleast_1d(t2)
-    P = layout.platform_anchor_positions(t1, t2)
-    X = layout.spatial_twists(t1, t2)
+    kin = layout.kinematics(t1, t2) if kin is None else kin  # ``kin``: the layout's kinematics at these poses
+    P, X = kin.anchors, kin.twists
     w, v = X[..., :3], X[..., 3:]
     dp = np.cross(w[:, None, :, :], P[:, :, None, :]) + v[:, None, :, :]  # (n, 4, 2, 3)
     d = P - layout.base_anchors
@@ -436,11 +436,13 @@ def length_hessian(layout, t1, t2):
             + np.einsum("nci,ncjki->ncjk", u, ddp))
 
 
-def stiffness_nm_rad(layout, t1, t2, tensions_n, ea_n):
-    """(elastic, geometric) stiffness matrices (2, 2) about (TC, ST) in N*m/rad at one pose (module doc)."""
-    A = np.swapaxes(layout.moment_arms(t1, t2), -1, -2)[0]  # (2, 4) mm
-    k = ea_n / layout.cable_lengths(t1, t2)[0]  # N/mm
-    H = length_hessian(layout, t1, t2)[0]  # (4, 2, 2) mm/rad^2
+def stiffness_nm_rad(layout, t1, t2, tensions_n, ea_n, kin=None):
+    """(elastic, geometric) stiffness matrices (2, 2) about (TC, ST) in N*m/rad at one pose (module doc);
+    ``kin``: the layout's kinematics at that pose, if already computed."""
+    kin = layout.kinematics(t1, t2) if kin is None else kin
+    A = np.swapaxes(kin.moments, -1, -2)[0]  # (2, 4) mm
+    k = ea_n / kin.lengths[0]  # N/mm
+    H = length_hessian(layout, t1, t2, kin)[0]  # (4, 2, 2) mm/rad^2
     elastic = A @ np.diag(k) @ A.T / 1000.0
     geometric = np.einsum("i,ijk->jk", np.asarray(tensions_n, float), H) / 1000.0
     return elastic, geometric
@@ -523,11 +525,16 @@ class Actuation:
         }
 
 
-def size_actuators(mech, grid_rad, load: loads.PatientLoad, options: ActuationOptions = ActuationOptions()) -> Actuation:
-    """Envelope, actuator and cable figures of a Turmell-Bot ``mech`` over the poses ``grid_rad`` (P, 2)."""
+def size_actuators(mech, grid_rad, load: loads.PatientLoad, options: ActuationOptions = ActuationOptions(),
+                   kin=None, kin0=None) -> Actuation:
+    """Envelope, actuator and cable figures of a Turmell-Bot ``mech`` over the poses ``grid_rad`` (P, 2).
+    ``kin``, ``kin0``: the layout's kinematics (``Layout.kinematics``) at those poses and at the neutral pose,
+    when the caller has them (a design computes them once for all its checks)."""
     o = options.checked()
     x = np.asarray(grid_rad, float)
-    A, _, X = sweeps.structure(mech, x)
+    kin = mech.layout.kinematics(x[:, 0], x[:, 1]) if kin is None else kin
+    kin0 = mech.layout.kinematics(0.0, 0.0) if kin0 is None else kin0
+    A, X = kin.structure, kin.twists  # = sweeps.structure(mech, x)
     bg = screws.reciprocal_product(X, sweeps.external_wrench(mech, x, load.foot)[:, None, :])
     env = envelope.hold_envelope(A, bg, *load.therapy_torque_nmm, o.t_min_n, o.t_max_n)
     T = np.where(np.isfinite(env.peak_n)[..., None], env.tensions_n, np.nan)  # (P, 4 corners, n)
@@ -537,24 +544,24 @@ def size_actuators(mech, grid_rad, load: loads.PatientLoad, options: ActuationOp
     c = o.capstan_factor
     r_m = o.pulley_mm / 2000.0
     omega = np.radians(o.joint_speed_deg_s)
-    J = np.abs(mech.layout.length_jacobian(x[:, 0], x[:, 1]))  # (P, 4, 2) mm/rad
+    J = np.abs(kin.moments)  # (P, 4, 2) mm/rad: |length_jacobian| = |-moment arms|
     v = J * omega  # (P, n, 2) mm/s, moving about TC or about ST
     Tm = c * T
     pw = Tm[:, :, :, None] * v[:, None, :, :] / 1000.0  # (P, corner, n, mode) W
     has_pw = np.isfinite(pw).any()
-    L = mech.lengths(x)
+    L = kin.lengths
     stroke = L.max(0) - L.min(0)
     cables = load_cables()
     required = o.safety_factor * c * float(np.nanmax(peak)) if has else float("inf")
     cable = choose_cable(required, cables, o.cable) if np.isfinite(required) else (cables[o.cable] if o.cable else None)
     ok = cable is not None and np.isfinite(required) and cable.breaking_strength_n >= required
     zero = np.zeros((1, 2))
-    A0, _, X0 = sweeps.structure(mech, zero)
+    A0, X0 = kin0.structure, kin0.twists
     b0 = screws.reciprocal_product(X0, sweeps.external_wrench(mech, zero, load.foot)[:, None, :])
     p0, T0 = envelope.min_peak_tensions(A0, b0, o.pretension_n)
     T0 = T0[0]
     if cable is not None and np.all(np.isfinite(T0)):
-        el, geo = stiffness_nm_rad(mech.layout, 0.0, 0.0, T0, cable.axial_stiffness_n)
+        el, geo = stiffness_nm_rad(mech.layout, 0.0, 0.0, T0, cable.axial_stiffness_n, kin0)
     else:
         el = geo = np.full((2, 2), np.nan)
     speed_rpm = v.max(axis=(0, 2)) / (o.pulley_mm / 2.0) * 60.0 / (2 * np.pi)

@@ -97,11 +97,13 @@ class Clearance:
                 for a, b, c in zip(self.theta1_deg[bad], self.theta2_deg[bad], self.per_pose_mm[bad])]
 
 
-def clearance_3d(layout, r1, pm0, body_radius_mm, theta1_rad, theta2_rad, clearance_mm=DEFAULT_CLEARANCE_MM):
-    """Smallest cable-to-body distance per pose (capsules of radius ``body_radius_mm``)."""
+def clearance_3d(layout, r1, pm0, body_radius_mm, theta1_rad, theta2_rad, clearance_mm=DEFAULT_CLEARANCE_MM,
+                 anchors=None):
+    """Smallest cable-to-body distance per pose (capsules of radius ``body_radius_mm``); ``anchors``: the
+    platform anchors at the poses (n, 4, 3), when the caller has them."""
     t1 = np.atleast_1d(theta1_rad)
     t2 = np.atleast_1d(theta2_rad)
-    P = layout.platform_anchor_positions(t1, t2)  # (n, 4, 3)
+    P = layout.platform_anchor_positions(t1, t2) if anchors is None else anchors  # (n, 4, 3)
     B = np.broadcast_to(layout.base_anchors, P.shape)
     pm = chain.points_fast(layout.tc.twist, layout.st.twist, np.asarray(pm0)[None], t1, t2)[:, 0]  # (n, 3)
     shank = segment_distance(B, P, np.zeros(3), np.asarray(r1))

@@ -147,6 +147,36 @@ class Layout:
         """(n, 4, 2) cable velocity map ``dL_i/dtheta_j`` (mm/rad) = ``-(moment arm)``."""
         return -self.moment_arms(theta1_rad, theta2_rad)
 
+    def kinematics(self, theta1_rad, theta2_rad) -> PoseKinematics:
+        """The chain at n poses with each quantity computed once (the arithmetic of the methods above, so the
+        same numbers): a design reads its lengths, moment arms, structure matrices and clearance from one."""
+        t1 = np.atleast_1d(np.asarray(theta1_rad, float))
+        t2 = np.atleast_1d(np.asarray(theta2_rad, float))
+        P = self.platform_anchor_positions(t1, t2)
+        W = cable_wrenches(np.broadcast_to(self.base_anchors, P.shape), P)
+        X = self.spatial_twists(t1, t2)
+        return PoseKinematics(t1, t2, P, W, X, screws.reciprocal_product(W[:, :, None, :], X[:, None, :, :]),
+                              np.linalg.norm(P - self.base_anchors, axis=-1))
+
+
+@dataclasses.dataclass(frozen=True)
+class PoseKinematics:
+    """A layout at n poses (:meth:`Layout.kinematics`), radians and mm."""
+
+    theta1_rad: np.ndarray  # (n,)
+    theta2_rad: np.ndarray
+    anchors: np.ndarray  # (n, 4, 3) platform anchors moved by the PoE
+    wrenches: np.ndarray  # (n, 4, 6) unit cable wrenches
+    twists: np.ndarray  # (n, 2, 6) spatial twists of TC and ST
+    moments: np.ndarray  # (n, 4, 2) moment arms (N*mm per N), :meth:`Layout.moment_arms`
+    lengths: np.ndarray  # (n, 4) cable lengths, :meth:`Layout.cable_lengths`
+
+    @property
+    def structure(self):
+        """(n, 2, 4) structure matrix ``xi_j o $_i`` (:func:`designtool.mechanism.sweeps.structure`: the same
+        reciprocal products, so the same numbers), C-contiguous."""
+        return np.ascontiguousarray(np.swapaxes(self.moments, -1, -2))
+
 
 def synthesize_layout(tc: Axis, st: Axis, platform_z_mm, sensor_platform_radius_mm, sensor_base_radius_mm,
                       side="right") -> Layout:
