@@ -304,29 +304,46 @@ def least_squares_min_peak(A, b, t_min, peak, T_fallback):
 def _least_squares(rank_ok, N, Tp, TpT, t_min, peak, T_fallback):
     """:func:`least_squares_min_peak` on a factorization (``TpT`` = T_p cable-major (4, K, P)). Candidates
     (origin, 8 feet, the 24 vertices of non-parallel line pairs) are candidate-major with the poses
-    innermost; the constraints ``G lam <= h`` are tested one line at a time over all candidates."""
+    innermost; the lines ``G lam <= h`` (within ``tol``) are tested in place, line by line, over all candidates."""
     n0, n1 = np.ascontiguousarray(N[:, :, 0].T), np.ascontiguousarray(N[:, :, 1].T)  # (4, P)
     pk = np.where(np.isfinite(peak), peak, 0.0).T  # (K, P)
     G0, G1 = np.concatenate([n0, -n0]), np.concatenate([n1, -n1])  # (8, P): G lam <= h
     h = np.concatenate([pk - TpT, TpT - t_min])  # (8, K, P)
+    C, (K, P) = 1 + 8 + len(_VERTS), pk.shape
+    L0, L1 = np.empty((C, K, P)), np.empty((C, K, P))  # origin, feet, vertices
+    L0[0] = L1[0] = 0.0
     g2 = G0 * G0 + G1 * G1
     g2 = np.where(g2 > 1e-300, g2, 1.0)
     q = h / g2[:, None]
-    F0, F1 = q * G0[:, None], q * G1[:, None]  # (8, K, P) feet of the perpendiculars
+    np.multiply(q, G0[:, None], out=L0[1:9])  # the feet of the perpendiculars
+    np.multiply(q, G1[:, None], out=L1[1:9])
     j, k = _PAIRS[_VERTS, 0], _PAIRS[_VERTS, 1]
     Gj0, Gj1, Gk0, Gk1 = G0[j], G1[j], G0[k], G1[k]  # (24, P): the vertices' two lines
     det = Gj0 * Gk1 - Gj1 * Gk0
     ok = np.abs(det) > 1e-12
     d = np.where(ok, det, 1.0)[:, None]
     hj, hk = h[j], h[k]  # (24, K, P)
-    V0 = np.where(ok[:, None], (Gk1[:, None] * hj - Gj1[:, None] * hk) / d, np.nan)
-    V1 = np.where(ok[:, None], ((-Gk0)[:, None] * hj + Gj0[:, None] * hk) / d, np.nan)
-    zero = np.zeros((1,) + pk.shape)
-    L0, L1 = np.concatenate([zero, F0, V0]), np.concatenate([zero, F1, V1])  # (C, K, P): origin, feet, vertices
+    np.divide(Gk1[:, None] * hj - Gj1[:, None] * hk, d, out=L0[9:])
+    np.divide((-Gk0)[:, None] * hj + Gj0[:, None] * hk, d, out=L1[9:])
+    if not ok.all():
+        np.copyto(L0[9:], np.nan, where=~ok[:, None])
+        np.copyto(L1[9:], np.nan, where=~ok[:, None])
     tol = 1e-9 * (np.abs(TpT).max(0) + abs(t_min) + np.abs(pk) + 1.0)  # (K, P)
-    feas = np.isfinite(L0) & np.isfinite(L1)
-    for c in range(8):
-        feas &= (L0 * G0[c] + L1 * G1[c]) - h[c] <= tol
+    feas = np.isfinite(L0)
+    feas &= np.isfinite(L1)
+    g, w = np.empty_like(L0), np.empty_like(L0)
+    ok = np.empty(L0.shape, bool)
+    mtol = -tol
+    for c in range(4):  # lines c (T_c <= t*) and c + 4 (T_c >= t_min): G_{c+4} = -G_c
+        np.multiply(L0, n0[c], out=g)
+        np.multiply(L1, n1[c], out=w)
+        g += w  # G_c . lam
+        np.subtract(g, h[c], out=w)
+        feas &= np.less_equal(w, tol, out=ok)
+        # line c + 4: (-G_c) . lam - h = -(G_c . lam + h) exactly (negation is exact; only the sign of a zero
+        # result may differ, and both zeros pass the test against tol > 0)
+        np.add(g, h[c + 4], out=w)
+        feas &= np.greater_equal(w, mtol, out=ok)
     norm = np.where(feas, L0 * L0 + L1 * L1, np.inf)
     m = np.argmin(norm, 0)[None]
     lam0, lam1 = np.take_along_axis(L0, m, 0)[0].T, np.take_along_axis(L1, m, 0)[0].T  # (P, K)
