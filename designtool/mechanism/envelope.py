@@ -122,20 +122,26 @@ def _vertex_solve(rank_ok, N, Tp, t_min):
     ok = (np.abs(D) > _DET_TOL) & rank_ok
     Ds = np.where(ok, D, 1.0)
     TpT = np.ascontiguousarray(Tp.transpose(2, 1, 0))  # (4, K, P)
-    R8 = np.concatenate([-TpT, t_min - TpT])  # (8, K, P): the right-hand side of a cable at t (high) or t_min (low)
-    r = [R8[_RHS[:, i]] for i in range(3)]  # (28, K, P) each
-    l0, l1, t = ((r[0] * (u[0] / Ds)[:, None] + r[1] * (u[1] / Ds)[:, None]) + r[2] * (u[2] / Ds)[:, None]
-                 for u in (u0, u1, u2))
-    # the three chosen cables sit at t_min or t by construction; check t >= t_min and the fourth cable
-    To = (TpT[_OTHER] + n0[_OTHER][:, None] * l0) + n1[_OTHER][:, None] * l1
-    tol = _FEAS_TOL * (np.abs(TpT).max(0) + abs(t_min) + 1.0)  # (K, P)
-    lo = t_min - tol
-    feas = (t >= lo) & (To >= lo) & (To <= t + tol)
-    feas &= ok[:, None]
-    tt = np.where(feas, t, np.inf)
-    k = np.argmin(tt, 0)[None]
-    peak = np.take_along_axis(tt, k, 0)[0]  # (K, P)
-    lam0, lam1 = np.take_along_axis(l0, k, 0)[0].T, np.take_along_axis(l1, k, 0)[0].T  # (P, K)
+    w = [[(u[i] / Ds) for i in range(3)] for u in (u0, u1, u2)]  # (28, P) each: (c1 x c2) / D, ...
+    No0, No1 = n0[_OTHER], n1[_OTHER]
+    peak = np.empty(TpT.shape[1:])
+    lam0, lam1 = np.empty_like(peak), np.empty_like(peak)
+    for kk in range(TpT.shape[1]):  # a corner at a time: the working set stays in cache
+        tp = TpT[:, kk]  # (4, P)
+        R8 = np.concatenate([-tp, t_min - tp])  # (8, P): the right-hand side of a cable at t (high) or t_min (low)
+        r = [R8[_RHS[:, i]] for i in range(3)]  # (28, P) each
+        l0, l1, t = ((r[0] * wu[0] + r[1] * wu[1]) + r[2] * wu[2] for wu in w)
+        # the three chosen cables sit at t_min or t by construction; check t >= t_min and the fourth cable
+        To = (tp[_OTHER] + No0 * l0) + No1 * l1
+        tol = _FEAS_TOL * (np.abs(tp).max(0) + abs(t_min) + 1.0)  # (P,)
+        lo = t_min - tol
+        feas = (t >= lo) & (To >= lo) & (To <= t + tol)
+        feas &= ok
+        tt = np.where(feas, t, np.inf)
+        k = np.argmin(tt, 0)[None]
+        peak[kk] = np.take_along_axis(tt, k, 0)[0]
+        lam0[kk], lam1[kk] = np.take_along_axis(l0, k, 0)[0], np.take_along_axis(l1, k, 0)[0]
+    lam0, lam1 = lam0.T, lam1.T  # (P, K)
     best = Tp + (lam0[..., None] * N[:, None, :, 0] + lam1[..., None] * N[:, None, :, 1])
     peak = peak.T
     best = np.where(np.isfinite(peak)[..., None], best, np.nan)
