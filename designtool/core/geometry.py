@@ -54,22 +54,34 @@ def segment_distance_xyz(p0, p1, q0, q1):
 
     Closest points by clamped parameters (Ericson, *Real-Time Collision Detection*, 5.1.9).
     """
+    return segment_distance_from(p0, *segment_terms(p0, p1), q0, q1)
+
+
+def segment_terms(p0, p1):
+    """The terms of :func:`segment_distance_xyz` that depend on the first segment only, ``(d1, |d1|^2)``:
+    computed once when one segment meets several (:func:`segment_distance_from`)."""
     d1 = [b - a for a, b in zip(p0, p1)]
+    return d1, d1[0] * d1[0] + d1[1] * d1[1] + d1[2] * d1[2]
+
+
+def segment_distance_from(p0, d1, a, q0, q1):
+    """:func:`segment_distance_xyz` of ``p0-p1`` given as ``p0`` and its :func:`segment_terms`."""
     d2 = [b - a for a, b in zip(q0, q1)]
     r = [a - b for a, b in zip(p0, q0)]
-    a = d1[0] * d1[0] + d1[1] * d1[1] + d1[2] * d1[2]
     e = d2[0] * d2[0] + d2[1] * d2[1] + d2[2] * d2[2]
     f = d2[0] * r[0] + d2[1] * r[1] + d2[2] * r[2]
     c = d1[0] * r[0] + d1[1] * r[1] + d1[2] * r[2]
     b = d1[0] * d2[0] + d1[1] * d2[1] + d1[2] * d2[2]
-    den = a * e - b * b
+    ae = a * e
+    den = ae - b * b
     eps = 1e-12
+    seg = a > eps  # p is a segment, not a point
+    a1 = np.where(seg, a, 1.0)
     with np.errstate(divide="ignore", invalid="ignore"):
-        s = np.where(den > eps * np.maximum(a * e, eps), np.clip((b * f - c * e) / den, 0, 1), 0.0)
-        s = np.where(a > eps, s, 0.0)
+        s = np.where((den > eps * np.maximum(ae, eps)) & seg, np.clip((b * f - c * e) / den, 0, 1), 0.0)
         t = np.where(e > eps, (b * s + f) / np.where(e > eps, e, 1.0), 0.0)
-        s_t0 = np.where(a > eps, np.clip(-c / np.where(a > eps, a, 1.0), 0, 1), 0.0)
-        s_t1 = np.where(a > eps, np.clip((b - c) / np.where(a > eps, a, 1.0), 0, 1), 0.0)
+        s_t0 = np.where(seg, np.clip(-c / a1, 0, 1), 0.0)
+        s_t1 = np.where(seg, np.clip((b - c) / a1, 0, 1), 0.0)
     s = np.where(e > eps, s, s_t0)  # q is a point: the closest point of p to it (Ericson 5.1.9, e <= eps)
     s = np.where(t < 0, s_t0, np.where(t > 1, s_t1, s))
     t = np.clip(t, 0, 1)

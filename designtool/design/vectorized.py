@@ -9,7 +9,7 @@ import warnings
 import numpy as np
 
 from ..core import _kernels, screws
-from ..core.geometry import segment_distance_xyz
+from ..core.geometry import segment_distance_from, segment_terms
 from ..mechanism import actuation as _actuation, envelope as _envelope, statics, synthesis
 from ..patient.population import Patients
 
@@ -236,12 +236,15 @@ def kinematic_checks(w1, w2, q1, q2, P0, B, zp, rs, T1, T2, load=None, motor=Non
     m2 = moment(w2r, q2r)  # (4, m, G)
     A = np.stack([m1, m2], 0).transpose(2, 3, 0, 1)  # (m, G, 2, 4)
     fc = statics.force_closure_planar(A)  # (m, G)
-    ant = synthesis.antagonism(A.reshape(m * g1 * g2, 2, 4).transpose(0, 2, 1))["antagonistic"]
-    n_bad = (~ant).reshape(m, -1).sum(1)
+    # synthesis.antagonism per joint: some cable turns it each way by more than SINGULAR_TOL_MM (on the
+    # cable-major moments, the reductions over the four cables elementwise)
+    tol = synthesis.SINGULAR_TOL_MM
+    n_bad = sum((~(np.logical_or.reduce(mj >= tol, 0) & np.logical_or.reduce(mj <= -tol, 0))).sum(1) for mj in (m1, m2))
     zero = np.zeros((1, m, 1))
     q1b = [q1[None, :, i, None] for i in range(3)]
-    shank = segment_distance_xyz(Bc, P, (zero, zero, zero), q1b)
-    hind = segment_distance_xyz(Bc, P, q1b, PM)
+    cable = segment_terms(Bc, P)  # the cables' own terms, once for both capsules
+    shank = segment_distance_from(Bc, *cable, (zero, zero, zero), q1b)
+    hind = segment_distance_from(Bc, *cable, q1b, PM)
     near = np.minimum.reduce(np.minimum(shank, hind), axis=0)  # (m, G)
     clear = (near - rs[:, None]).min(1)
     stroke = np.maximum.reduce(L.max(2) - L.min(2), axis=0)

@@ -265,9 +265,16 @@ def force_closure_exact(A, tol=1e-12):
 def force_closure_planar(A, tol=1e-9):
     """Exact test for m = 2 and any cable count: the columns' largest angular gap is below pi."""
     A = inputs.array("A", A, (2, None))
-    ang = np.sort(np.arctan2(A[..., 1, :], A[..., 0, :]), axis=-1)
-    gaps = np.diff(np.concatenate([ang, ang[..., :1] + 2 * np.pi], -1), axis=-1)
+    ang = np.arctan2(A[..., 1, :], A[..., 0, :])
     nonzero = np.all(np.hypot(A[..., 0, :], A[..., 1, :]) > tol, -1)
+    if ang.shape[-1] == 4:  # four cables: a sorting network (the same sorted angles as np.sort, 5 compare-exchanges)
+        s = [ang[..., i] for i in range(4)]
+        for i, j in ((0, 1), (2, 3), (0, 2), (1, 3), (1, 2)):
+            s[i], s[j] = np.minimum(s[i], s[j]), np.maximum(s[i], s[j])
+        gap = np.maximum(np.maximum(s[1] - s[0], s[2] - s[1]), np.maximum(s[3] - s[2], (s[0] + 2 * np.pi) - s[3]))
+        return nonzero & (gap < np.pi - tol)
+    ang = np.sort(ang, axis=-1)
+    gaps = np.diff(np.concatenate([ang, ang[..., :1] + 2 * np.pi], -1), axis=-1)
     return nonzero & (gaps.max(-1) < np.pi - tol)
 
 

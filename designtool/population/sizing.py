@@ -296,13 +296,18 @@ def population_load_checks(required_peak, largest_finite, opts):
     therapy = np.isfinite(required_peak) & (required_peak <= o.t_max_n)
     cables = _actuation.load_cables()
     need = o.safety_factor * o.capstan_factor * largest_finite  # NaN where no pose is held at all
-    ok = np.zeros(need.size, bool)
+    fin = np.isfinite(need)
     strength = np.full(need.size, np.nan)
-    for i, r in enumerate(need.tolist()):
-        cab = _actuation.choose_cable(r, cables, o.cable) if np.isfinite(r) else (cables[o.cable] if o.cable else None)
-        if cab is not None:
-            strength[i] = cab.breaking_strength_n
-            ok[i] = bool(np.isfinite(r) and cab.breaking_strength_n >= r)
+    if o.cable is not None:  # the named cable for every patient (choose_cable's rule)
+        strength[:] = cables[o.cable].breaking_strength_n
+    else:  # choose_cable per patient: the first of the cables by (diameter, strength) (min's order) strong enough
+        todo = fin.copy()
+        for c in sorted(cables.values(), key=lambda c: (c.diameter_mm, c.breaking_strength_n)):
+            hit = todo & (c.breaking_strength_n >= np.where(fin, need, np.inf))
+            strength[hit] = c.breaking_strength_n
+            todo &= ~hit
+    with np.errstate(invalid="ignore"):
+        ok = fin & (strength >= need)
     return {"therapy_envelope": (therapy, required_peak), "cable_strength": (ok, strength)}
 
 
