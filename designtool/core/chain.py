@@ -61,11 +61,24 @@ def bilinear_coefficients(twist1, twist2):
 
 
 def point_coefficients(twist1, twist2, points):
-    """(9, 3k) matrix mapping the basis to the coordinates of ``points`` (k, 3) at g(0) = I."""
-    C = bilinear_coefficients(twist1, twist2)
+    """(9, 3k) matrix mapping the basis to the coordinates of ``points`` (k, 3) at g(0) = I (read-only: a pure
+    function of its inputs, kept for the last few inputs, keyed by their exact bits: a design moves the same
+    anchors and points with the same twists several times)."""
+    t = np.concatenate(_twists(twist1, twist2))
     P = _arr("points", points, (3,)).reshape(-1, 3)
-    K = np.einsum("rkm,pk->mpr", C[:, :3, :], P) + C[:, 3, :].T[:, None, :]
-    return K.reshape(9, -1)
+    key = (t.tobytes(), P.tobytes())
+    K = _POINT_COEFFICIENTS.get(key)
+    if K is None:
+        C = np.array(_kernels.ankle_poe_bilinear(*(float(v) for v in t)), float).reshape(3, 4, 9)
+        K = (np.einsum("rkm,pk->mpr", C[:, :3, :], P) + C[:, 3, :].T[:, None, :]).reshape(9, -1)
+        K.setflags(write=False)
+        if len(_POINT_COEFFICIENTS) >= 64:  # a bounded memo: emptied when full (one atomic step for threads)
+            _POINT_COEFFICIENTS.clear()
+        _POINT_COEFFICIENTS[key] = K
+    return K
+
+
+_POINT_COEFFICIENTS: dict = {}  # (twists bytes, points bytes) -> K (point_coefficients)
 
 
 def basis(theta1, theta2):

@@ -22,7 +22,7 @@ from .inputs import array as _arr
 __all__ = [
     "hat", "vee", "rodrigues", "exp_twist", "poe", "transform_points", "reciprocal_product",
     "plucker_line", "revolute_twist", "common_perpendicular", "projected_intersection",
-    "line_distance",
+    "line_distance", "cross3",
 ]
 
 
@@ -117,6 +117,19 @@ def transform_points(T, p):
     if p.ndim == 2 and T.ndim == 3:
         return np.einsum("nij,kj->nki", T[:, :3, :3], p) + T[:, None, :3, 3]
     return (T[..., :3, :3] @ p[..., None])[..., 0] + T[..., :3, 3]
+
+
+def cross3(a, b):
+    """``np.cross`` of float arrays (..., 3) broadcast against each other, with its arithmetic term by term
+    (``a1 b2 - a2 b1``, ...) and without its axis handling: the hot paths' cross product."""
+    cp = np.empty(np.broadcast_shapes(a.shape[:-1], b.shape[:-1]) + (3,))
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    for k, (x, y, u, v) in enumerate(((a1, b2, a2, b1), (a2, b0, a0, b2), (a0, b1, a1, b0))):
+        c = cp[..., k]
+        np.multiply(x, y, out=c)
+        c -= u * v
+    return cp
 
 
 def reciprocal_product(a, b):
@@ -227,5 +240,5 @@ def adjoint(T, xi):
     R = T[..., :3, :3]
     t = T[..., :3, 3]
     w = (R @ xi[..., :3, None])[..., 0]
-    v = (R @ xi[..., 3:, None])[..., 0] + np.cross(t, w)
+    v = (R @ xi[..., 3:, None])[..., 0] + cross3(t, w)
     return np.concatenate([w, v], -1)

@@ -422,7 +422,7 @@ def length_hessian(layout, t1, t2, kin=None):
     kin = layout.kinematics(t1, t2) if kin is None else kin  # ``kin``: the layout's kinematics at these poses
     P, X = kin.anchors, kin.twists
     w, v = X[..., :3], X[..., 3:]
-    dp = np.cross(w[:, None, :, :], P[:, :, None, :]) + v[:, None, :, :]  # (n, 4, 2, 3)
+    dp = screws.cross3(w[:, None, :, :], P[:, :, None, :]) + v[:, None, :, :]  # (n, 4, 2, 3)
     d = P - layout.base_anchors
     Ln = np.linalg.norm(d, axis=-1)
     u = d / Ln[..., None]
@@ -430,7 +430,7 @@ def length_hessian(layout, t1, t2, kin=None):
     for j in range(2):
         for k in range(2):
             a, b = min(j, k), max(j, k)
-            ddp[:, :, j, k] = np.cross(w[:, None, a], dp[:, :, b])
+            ddp[:, :, j, k] = screws.cross3(w[:, None, a], dp[:, :, b])
     udp = np.einsum("nci,ncji->ncj", u, dp)
     return ((np.einsum("ncji,ncki->ncjk", dp, dp) - udp[..., :, None] * udp[..., None, :]) / Ln[..., None, None]
             + np.einsum("nci,ncjki->ncjk", u, ddp))

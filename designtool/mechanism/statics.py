@@ -52,7 +52,7 @@ def cable_wrenches(base_points, platform_points):
         idx = np.argwhere(L[..., 0] < 1e-9)[0]
         raise ValueError(f"cables: cable {int(idx[-1]) + 1} has coincident anchors (zero-length cable)")
     f = d / L
-    return np.concatenate([f, np.cross(p, f)], -1)
+    return np.concatenate([f, screws.cross3(p, f)], -1)
 
 
 def structure_matrix(wrenches, twists):
@@ -75,7 +75,7 @@ def gravity_wrench(mass_kg, com, gravity_dir=(0.0, 0.0, -1.0)):
     c = inputs.array("com", com, (3,))
     F = m * GRAVITY_MM_S2 / 1000.0 * g
     F = np.broadcast_to(F, c.shape)
-    return np.concatenate([F, np.cross(c, F)], -1)
+    return np.concatenate([F, screws.cross3(c, F)], -1)
 
 
 # -- tension distribution ----------------------------------------------------------------------
