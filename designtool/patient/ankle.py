@@ -27,6 +27,7 @@ The same (theta1, theta2) then gives the exact mirror trajectory.
 from __future__ import annotations
 
 import dataclasses
+import functools
 
 import numpy as np
 
@@ -80,12 +81,22 @@ AXIS_VARIANTS = ("published", "published+sd", "published-sd", "population-mean",
 
 
 def axis_directions(angles: AxisAngles):
-    """``(w_TC, w_ST)`` for the right foot: ``Rz(-a) Rx(-b) z`` and ``Ry(-c) Rz(-d) x``."""
-    a, b, c, d = np.radians([angles.tc_transverse_deg, angles.tc_leg_deg,
-                             angles.st_inclination_deg, angles.st_medial_deviation_deg])
-    w_tc = rz(-a) @ rx(-b) @ np.array([0.0, 0.0, 1.0])
-    w_st = ry(-c) @ rz(-d) @ np.array([1.0, 0.0, 0.0])
-    return w_tc, w_st
+    """``(w_TC, w_ST)`` for the right foot: ``Rz(-a) Rx(-b) z`` and ``Ry(-c) Rz(-d) x`` (kept for the last
+    angles asked, keyed by their exact bits: the presets recur design after design)."""
+    deg = np.array([angles.tc_transverse_deg, angles.tc_leg_deg, angles.st_inclination_deg,
+                    angles.st_medial_deviation_deg], float)
+    key = deg.tobytes()
+    got = _AXIS_DIRECTIONS.get(key)
+    if got is None:
+        a, b, c, d = np.radians(deg)
+        got = (rz(-a) @ rx(-b) @ np.array([0.0, 0.0, 1.0]), ry(-c) @ rz(-d) @ np.array([1.0, 0.0, 0.0]))
+        if len(_AXIS_DIRECTIONS) >= 64:  # bounded: emptied when full
+            _AXIS_DIRECTIONS.clear()
+        _AXIS_DIRECTIONS[key] = got
+    return got[0].copy(), got[1].copy()
+
+
+_AXIS_DIRECTIONS: dict = {}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -278,10 +289,17 @@ def sensor_geometry(height_mm, proportions, platform_z_mm):
     ring = np.stack([np.cos(ang), np.sin(ang), np.zeros(3)], -1)
     markers = r_p * ring + np.array([0.0, 0.0, platform_z_mm])
     centers = r_b * ring
+    exits = np.stack([centers[i] + q for i, q in enumerate(_module_exits())])
+    return SensorGeometry(r_p, r_b, MODULE_RADIUS_MM, platform_z_mm, markers, markers.mean(0), centers, exits)
+
+
+@functools.lru_cache(maxsize=None)
+def _module_exits():
+    """The wire exits of the three modules about their centres (3 of (3, 3)): constants of the marker angles."""
+    ang = np.radians(MARKER_ANGLES_DEG)
     c60, s60 = np.cos(np.pi / 3), np.sin(np.pi / 3)
     local = MODULE_RADIUS_MM * np.array([[1.0, 0.0, 0.0], [-c60, s60, 0.0], [-c60, -s60, 0.0]])
-    exits = np.stack([centers[i] + local @ rz(ang[i] - np.pi).T for i in range(3)])
-    return SensorGeometry(r_p, r_b, MODULE_RADIUS_MM, platform_z_mm, markers, markers.mean(0), centers, exits)
+    return tuple(local @ rz(ang[i] - np.pi).T for i in range(3))
 
 
 def _mirror_model(m: AnkleModel):
