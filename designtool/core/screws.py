@@ -136,7 +136,12 @@ def reciprocal_product(a, b):
     """Reciprocal product ``w_a . v_b + w_b . v_a`` of screws (..., 6) (Turmell-Bot eq. 29)."""
     a = _arr("a", a, (6,))
     b = _arr("b", b, (6,))
-    return np.sum(a[..., :3] * b[..., 3:], -1) + np.sum(b[..., :3] * a[..., 3:], -1)
+    # the two sums written out (a sum over a last axis of three is slow): numpy's ``sum`` adds
+    # ((0 + x0) + x1) + x2, which differs from (x0 + x1) + x2 only in an all -0 sum (+0 there), so the
+    # terms in that order and one final ``+ 0.0`` give the same bits as the two ``np.sum``
+    wv = (a[..., 0] * b[..., 3] + a[..., 1] * b[..., 4]) + a[..., 2] * b[..., 5]
+    vw = (b[..., 0] * a[..., 3] + b[..., 1] * a[..., 4]) + b[..., 2] * a[..., 5]
+    return (wv + vw) + 0.0
 
 
 def plucker_line(p, q):
