@@ -22,7 +22,7 @@ from .inputs import array as _arr
 __all__ = [
     "hat", "vee", "rodrigues", "exp_twist", "poe", "transform_points", "reciprocal_product",
     "plucker_line", "revolute_twist", "common_perpendicular", "projected_intersection",
-    "line_distance", "cross3",
+    "line_distance", "cross3", "norm3",
 ]
 
 
@@ -130,6 +130,13 @@ def cross3(a, b):
         np.multiply(x, y, out=c)
         c -= u * v
     return cp
+
+
+def norm3(x):
+    """Length of vectors (..., 3): ``np.linalg.norm(x, axis=-1)``'s arithmetic (sqrt((x0^2 + x1^2) + x2^2))
+    without its dispatch."""
+    x0, x1, x2 = x[..., 0], x[..., 1], x[..., 2]
+    return np.sqrt((x0 * x0 + x1 * x1) + x2 * x2)
 
 
 def reciprocal_product(a, b):

@@ -47,7 +47,7 @@ def cable_wrenches(base_points, platform_points):
     if b.shape != p.shape:
         raise ValueError(f"platform_points: shape {p.shape} differs from base_points {b.shape}")
     d = b - p
-    L = np.linalg.norm(d, axis=-1, keepdims=True)
+    L = screws.norm3(d)[..., None]
     if np.any(L < 1e-9):
         idx = np.argwhere(L[..., 0] < 1e-9)[0]
         raise ValueError(f"cables: cable {int(idx[-1]) + 1} has coincident anchors (zero-length cable)")

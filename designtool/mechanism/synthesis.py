@@ -120,7 +120,7 @@ class Layout:
         t1 = np.atleast_1d(np.asarray(theta1_rad, float))
         t2 = np.atleast_1d(np.asarray(theta2_rad, float))
         P = self.platform_anchor_positions(t1, t2)
-        return np.linalg.norm(P - self.base_anchors, axis=-1)
+        return screws.norm3(P - self.base_anchors)
 
     def spatial_twists(self, theta1_rad, theta2_rad):
         """(n, 2, 6) spatial twists of TC and ST at the pose: ``xi1`` and ``Ad_{exp(xi1 t1)} xi2``."""
@@ -159,7 +159,7 @@ class Layout:
         bits, inv = np.unique(t1.view(np.int64), return_inverse=True)
         X = self.spatial_twists(t1, t2) if bits.size == t1.size else self.spatial_twists(bits.view(float), None)[inv]
         return PoseKinematics(t1, t2, P, W, X, screws.reciprocal_product(W[:, :, None, :], X[:, None, :, :]),
-                              np.linalg.norm(P - self.base_anchors, axis=-1))
+                              screws.norm3(P - self.base_anchors))
 
 
 @dataclasses.dataclass(frozen=True)
