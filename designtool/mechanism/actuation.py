@@ -76,6 +76,8 @@ class Motor:
 
     def __post_init__(self):
         object.__setattr__(self, "curve", tuple((float(t), float(n)) for t, n in self.curve))  # JSON lists too
+        # the curve as arrays (torque, speed), made once: speed_at_rpm reads them at every sizing
+        object.__setattr__(self, "_curve_arrays", np.array(self.curve).T if self.curve else None)
 
     def speed_at_rpm(self, torque_nm):
         """Speed at a torque: on the maker's measured curve, interpolated between its points, NaN (not held)
@@ -83,7 +85,7 @@ class Motor:
         tau = np.asarray(torque_nm, float)
         if not self.curve:
             return self.no_load_speed_rpm * np.maximum(0.0, 1.0 - tau / self.stall_torque_nm)
-        t, n = np.array(self.curve).T
+        t, n = self._curve_arrays
         with np.errstate(invalid="ignore"):
             return np.where(tau <= t[-1], np.interp(tau, t, n), np.nan)
 
