@@ -527,6 +527,22 @@ class Actuation:
         }
 
 
+def _cable_max(pw):
+    """``np.nanmax(pw, axis=(0, 1, 3))`` (the largest power of each cable) on a cable-major copy, one contiguous
+    pass per cable (a max does not depend on the order; the powers are >= 0, so no zero's sign is at stake)."""
+    return np.fmax.reduce(np.ascontiguousarray(np.moveaxis(pw, 2, 0)).reshape(pw.shape[2], -1), axis=1)
+
+
+def _cable_sum(pw):
+    """``np.nansum(pw, axis=2)`` (the summed power of each pose, corner and mode) written out in numpy's order
+    (((0 + x0) + x1) + x2) + x3 with NaN as 0: the same bits without the reduction over a short middle axis."""
+    z = np.where(np.isnan(pw), 0.0, pw)
+    out = 0.0 + z[:, :, 0]
+    for i in range(1, z.shape[2]):
+        out += z[:, :, i]
+    return out
+
+
 def size_actuators(mech, grid_rad, load: loads.PatientLoad, options: ActuationOptions = ActuationOptions(),
                    kin=None, kin0=None) -> Actuation:
     """Envelope, actuator and cable figures of a Turmell-Bot ``mech`` over the poses ``grid_rad`` (P, 2).
@@ -575,6 +591,6 @@ def size_actuators(mech, grid_rad, load: loads.PatientLoad, options: ActuationOp
                           pose_tq, pose_rpm)
     return Actuation(o, load, env, np.degrees(x), peak, rms, c, c * peak * r_m, c * rms * r_m, v.max(axis=(0, 2)),
                      speed_rpm,
-                     np.nanmax(pw, axis=(0, 1, 3)) if has_pw else np.full(4, np.nan),
-                     float(np.nanmax(np.nansum(pw, axis=2))) if has_pw else float("nan"),
+                     _cable_max(pw) if has_pw else np.full(4, np.nan),
+                     float(np.nanmax(_cable_sum(pw))) if has_pw else float("nan"),
                      stroke, stroke / (np.pi * o.pulley_mm), required, cable, bool(ok), T0, el, geo, choice)
