@@ -253,7 +253,7 @@ def motor_fits(motor, rms_nm, peak_nm, speed_rpm, derating=None, pose_torque_nm=
         tau = np.where(np.isfinite(tau), tau, np.asarray(peak_nm, float)[..., None])
         need = np.asarray(pose_speed_rpm, float)
     with np.errstate(invalid="ignore"):
-        speed_ok = np.all(np.nan_to_num(motor.speed_at_rpm(tau), nan=-np.inf) >= need, -1)
+        speed_ok = np.all(motor.speed_at_rpm(tau) >= need, -1)  # NaN (beyond the curve) fails, as -inf did (need >= 0)
         return (motor.rated_torque_nm >= np.asarray(rms_nm), motor.peak_limit_nm(derating) >= np.asarray(peak_nm),
                 speed_ok, n_at)
 
