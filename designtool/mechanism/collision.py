@@ -20,7 +20,7 @@ import dataclasses
 import numpy as np
 
 from ..core import _kernels, chain
-from ..core.geometry import segment_distance
+from ..core.geometry import segment_distance_from, segment_terms
 from ..patient.ankle import ANKLE_DEPTH_FACTOR
 from .synthesis import ROBOT_RADIUS_FACTOR
 
@@ -106,8 +106,13 @@ def clearance_3d(layout, r1, pm0, body_radius_mm, theta1_rad, theta2_rad, cleara
     P = layout.platform_anchor_positions(t1, t2) if anchors is None else anchors  # (n, 4, 3)
     B = np.broadcast_to(layout.base_anchors, P.shape)
     pm = chain.points_fast(layout.tc.twist, layout.st.twist, np.asarray(pm0)[None], t1, t2)[:, 0]  # (n, 3)
-    shank = segment_distance(B, P, np.zeros(3), np.asarray(r1))
-    hind = segment_distance(B, P, np.asarray(r1)[None, None, :], pm[:, None, :])
+    r1 = np.asarray(r1, float)
+    # segment_distance of each capsule, the cables' own terms once (core.geometry.segment_terms)
+    p0 = [B[..., i] for i in range(3)]
+    cable = segment_terms(p0, [P[..., i] for i in range(3)])
+    axis = [np.broadcast_to(v, P.shape[:2]) for v in r1]
+    shank = segment_distance_from(p0, *cable, [np.zeros(P.shape[:2])] * 3, axis)
+    hind = segment_distance_from(p0, *cable, axis, [np.broadcast_to(pm[:, None, i], P.shape[:2]) for i in range(3)])
     per = np.minimum(shank, hind).min(axis=1) - body_radius_mm
     return Clearance(float(per.min()), float(clearance_mm), per, np.degrees(t1), np.degrees(t2))
 

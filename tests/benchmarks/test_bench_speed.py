@@ -172,12 +172,14 @@ def test_pdf_sheet(trees, sheet_folder):
 
 
 def test_design_and_checks(trees):
-    """``build_design()`` of the default patient (every design check), best of 5 means of 20."""
+    """``build_design()`` of the default patient (every design check), best of 5 means of 20. The checks' names,
+    verdicts and values are the same on both sides; the guard 0.45 is met with margin on this VM (0.28-0.32
+    measured at load 8-9, docs/batch.md), the target 0.22 reported."""
     runs = abba(lambda name: trees[name].script(_DESIGN, 20), rounds=1)
     assert runs["old"][0]["checks"] == runs["new"][0]["checks"]
     old = min(min(r["cpu"]) for r in runs["old"])
     new = min(min(r["cpu"]) for r in runs["new"])
-    _judge("speed design + all checks", old, new, 0.22, guard=1.15, old_ms=old * 1e3, new_ms=new * 1e3)
+    _judge("speed design + all checks", old, new, 0.22, guard=0.45, old_ms=old * 1e3, new_ms=new * 1e3)
 
 
 def test_population_all_checks(trees):
@@ -185,13 +187,13 @@ def test_population_all_checks(trees):
     per process (old, new, new, old). The verdicts differ by design since bee94b9 (the women's stature SD 67.9 mm,
     ``motor_capacity`` counted, the maker's torque-speed curve: issues 27 and 30), so both counts are reported and
     each run must give a share in (0, 1) of the same 100,000 patients (the work timed is the same size). The guard
-    is issue 30's own target for this figure (<= 1.25 x with the larger design space: 1.136 x measured at load 10);
-    issue 32's 0.35 x is reported."""
+    1.10 is met with margin on this VM (0.95 measured at load 9 after issue 32's work, 1.136-1.17 before; issue
+    30's own target was 1.25); issue 32's 0.35 x is reported."""
     runs = abba(lambda name: trees[name].script(_POPULATION, 100_000), rounds=1)
     assert all(0.0 < r["share"] < 1.0 for v in runs.values() for r in v)
     old = statistics.mean(r["cpu"] for r in runs["old"])
     new = statistics.mean(r["cpu"] for r in runs["new"])
-    _judge("speed 1e5 patients all checks", old, new, 0.35, guard=1.25, share=runs["new"][0]["share"],
+    _judge("speed 1e5 patients all checks", old, new, 0.35, guard=1.10, share=runs["new"][0]["share"],
            share_old=runs["old"][0]["share"], passed_old=runs["old"][0]["passed"], passed_new=runs["new"][0]["passed"])
 
 
