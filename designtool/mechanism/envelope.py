@@ -126,6 +126,7 @@ def _vertex_solve(rank_ok, N, Tp, t_min):
     No0, No1 = n0[_OTHER], n1[_OTHER]
     peak = np.empty(TpT.shape[1:])
     lam0, lam1 = np.empty_like(peak), np.empty_like(peak)
+    cols = np.arange(peak.shape[1])
     for kk in range(TpT.shape[1]):  # a corner at a time: the working set stays in cache
         tp = TpT[:, kk]  # (4, P)
         R8 = np.concatenate([-tp, t_min - tp])  # (8, P): the right-hand side of a cable at t (high) or t_min (low)
@@ -138,9 +139,8 @@ def _vertex_solve(rank_ok, N, Tp, t_min):
         feas = (t >= lo) & (To >= lo) & (To <= t + tol)
         feas &= ok
         tt = np.where(feas, t, np.inf)
-        k = np.argmin(tt, 0)[None]
-        peak[kk] = np.take_along_axis(tt, k, 0)[0]
-        lam0[kk], lam1[kk] = np.take_along_axis(l0, k, 0)[0], np.take_along_axis(l1, k, 0)[0]
+        k = np.argmin(tt, 0)
+        peak[kk], lam0[kk], lam1[kk] = tt[k, cols], l0[k, cols], l1[k, cols]
     lam0, lam1 = lam0.T, lam1.T  # (P, K)
     best = Tp + (lam0[..., None] * N[:, None, :, 0] + lam1[..., None] * N[:, None, :, 1])
     peak = peak.T
@@ -350,9 +350,10 @@ def _least_squares(rank_ok, N, Tp, TpT, t_min, peak, T_fallback):
         # result may differ, and both zeros pass the test against tol > 0)
         np.add(g, h[c + 4], out=w)
         feas &= np.greater_equal(w, mtol, out=ok)
-    norm = np.where(feas, L0 * L0 + L1 * L1, np.inf)
-    m = np.argmin(norm, 0)[None]
-    lam0, lam1 = np.take_along_axis(L0, m, 0)[0].T, np.take_along_axis(L1, m, 0)[0].T  # (P, K)
+    norm = np.where(feas, L0 * L0 + L1 * L1, np.inf).reshape(C, -1)
+    m = np.argmin(norm, 0)
+    cols = np.arange(K * P)
+    lam0, lam1 = L0.reshape(C, -1)[m, cols].reshape(K, P).T, L1.reshape(C, -1)[m, cols].reshape(K, P).T  # (P, K)
     T = Tp + (lam0[..., None] * N[:, None, :, 0] + lam1[..., None] * N[:, None, :, 1])
-    use = np.isfinite(peak) & rank_ok[:, None] & np.isfinite(np.take_along_axis(norm, m, 0)[0].T)
+    use = np.isfinite(peak) & rank_ok[:, None] & np.isfinite(norm[m, cols].reshape(K, P).T)
     return np.where(use[..., None], T, T_fallback)
