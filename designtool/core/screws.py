@@ -216,11 +216,11 @@ def common_perpendicular(p1, u1, p2, u2):
     t2 = (c * (d @ u1) - d @ u2) / den
     f1 = p1 + t1 * u1
     f2 = p2 + t2 * u2
-    n = np.cross(u1, u2)
+    n = cross3(u1, u2)
     n = n / np.linalg.norm(n)
     if (f2 - f1) @ n < 0:
         n = -n
-    return n, np.cross(f1, n), f1, f2
+    return n, cross3(f1, n), f1, f2
 
 
 def projected_intersection(p1, u1, p2, u2, plane_z=0.0):

@@ -216,7 +216,7 @@ def synthesize_layout(tc: Axis, st: Axis, platform_z_mm, sensor_platform_radius_
     pivot_b = np.array([xp, yp, 0.0])
     pivot_p = np.array([xp, yp, platform_z_mm])
     z = np.array([0.0, 0.0, 1.0])
-    n1, n2 = np.cross(w1, z), np.cross(w2, z)
+    n1, n2 = screws.cross3(w1, z), screws.cross3(w2, z)
     g12, g21 = (float(v) for v in _kernels.half_angles(*w1, *w2))
     d1 = rz(-g12) @ n1
     d2 = rz(-g21) @ n2

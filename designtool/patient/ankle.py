@@ -33,6 +33,7 @@ import numpy as np
 
 from ..core import chain, inputs
 from ..core.geometry import closest_point_to_line, rx, ry, rz
+from ..core.screws import cross3
 from . import anthropometry
 
 SIDES = ("right", "left")
@@ -115,7 +116,7 @@ class Axis:
     def from_point_direction(cls, point, direction, field="axis"):
         w = inputs.unit_vector(f"{field}.direction", direction)
         p = inputs.vector3(f"{field}.point", point)
-        return cls(w, -np.cross(w, p), p)
+        return cls(w, -cross3(w, p), p)
 
     @classmethod
     def from_screw(cls, omega, nu, field="axis"):
@@ -135,13 +136,13 @@ class Axis:
             raise ValueError(f"{field}: pitch |omega_hat . nu| = {abs(pitch):.4g} mm exceeds {MAX_PITCH_MM} mm "
                              "(allowed range [0, 0.1] mm; not a pure rotation)")
         v = v - pitch * w
-        return cls(w, v, np.cross(w, v))
+        return cls(w, v, cross3(w, v))
 
     def mirrored(self):
         """Left/right mirror: ``omega -> -M omega``, ``point -> M point``."""
         w = -MIRROR @ self.omega
         p = MIRROR @ self.point
-        return Axis(w, -np.cross(w, p), p)
+        return Axis(w, -cross3(w, p), p)
 
     def to_json(self):
         return {"omega": self.omega.tolist(), "nu": self.nu.tolist(), "point": self.point.tolist()}
@@ -345,8 +346,8 @@ def build_ankle_model(spec: PatientSpec = PatientSpec()) -> AnkleModel:
         if abs(tc_in.omega @ st_in.omega) > 1 - 1e-9:
             raise ValueError("axes: the talocrural and subtalar axes are parallel")
         r2 = closest_point_to_line(st_in.point, st_in.omega, r1, tc_in.omega)
-        tc = Axis(tc_in.omega, -np.cross(tc_in.omega, r1), r1)
-        st = Axis(st_in.omega, -np.cross(st_in.omega, r2), r2)
+        tc = Axis(tc_in.omega, -cross3(tc_in.omega, r1), r1)
+        st = Axis(st_in.omega, -cross3(st_in.omega, r2), r2)
         w_tc, w_st = tc.omega, st.omega
         side_build = spec.side  # explicit axes are already in this foot's frame
     else:
@@ -363,8 +364,8 @@ def build_ankle_model(spec: PatientSpec = PatientSpec()) -> AnkleModel:
         r1 = np.array([0.0, 0.0, -d_s])
         phi = np.radians(90.0 - angles.st_inclination_deg)
         r2 = r1 + Q * np.array([np.cos(phi), 0.0, -np.sin(phi)])
-        tc = Axis(w_tc, -np.cross(w_tc, r1), r1)
-        st = Axis(w_st, -np.cross(w_st, r2), r2)
+        tc = Axis(w_tc, -cross3(w_tc, r1), r1)
+        st = Axis(w_st, -cross3(w_st, r2), r2)
         side_build = "right"
 
     model = AnkleModel(
