@@ -154,10 +154,7 @@ class Layout:
         t2 = np.atleast_1d(np.asarray(theta2_rad, float))
         P = self.platform_anchor_positions(t1, t2)
         W = cable_wrenches(np.broadcast_to(self.base_anchors, P.shape), P)
-        # the twists depend on theta1 alone (a grid repeats each value): once per distinct value (exact bits),
-        # element by element the same arithmetic
-        bits, inv = np.unique(t1.view(np.int64), return_inverse=True)
-        X = self.spatial_twists(t1, t2) if bits.size == t1.size else self.spatial_twists(bits.view(float), None)[inv]
+        X = self.spatial_twists(t1, t2)
         return PoseKinematics(t1, t2, P, W, X, screws.reciprocal_product(W[:, :, None, :], X[:, None, :, :]),
                               screws.norm3(P - self.base_anchors))
 
