@@ -173,8 +173,8 @@ def test_pdf_sheet(trees, sheet_folder):
 
 def test_design_and_checks(trees):
     """``build_design()`` of the default patient (every design check), best of 5 means of 20. The checks' names,
-    verdicts and values are the same on both sides; the guard 0.45 is met with margin on this VM (0.28-0.32
-    measured at load 8-9, docs/batch.md), the target 0.22 reported."""
+    verdicts and values are the same on both sides; the guard 0.45 is met with margin on this VM (0.26-0.32
+    measured at load 6-9, docs/batch.md), the target 0.22 reported."""
     runs = abba(lambda name: trees[name].script(_DESIGN, 20), rounds=1)
     assert runs["old"][0]["checks"] == runs["new"][0]["checks"]
     old = min(min(r["cpu"]) for r in runs["old"])
@@ -187,8 +187,8 @@ def test_population_all_checks(trees):
     per process (old, new, new, old). The verdicts differ by design since bee94b9 (the women's stature SD 67.9 mm,
     ``motor_capacity`` counted, the maker's torque-speed curve: issues 27 and 30), so both counts are reported and
     each run must give a share in (0, 1) of the same 100,000 patients (the work timed is the same size). The guard
-    1.10 is met with margin on this VM (0.95 measured at load 9 after issue 32's work, 1.136-1.17 before; issue
-    30's own target was 1.25); issue 32's 0.35 x is reported."""
+    1.10 is met with margin on this VM (0.92-0.98 measured at load 6.5-10 after issue 32's work, 1.136-1.17
+    before; issue 30's own target was 1.25); issue 32's 0.35 x is reported."""
     runs = abba(lambda name: trees[name].script(_POPULATION, 100_000), rounds=1)
     assert all(0.0 < r["share"] < 1.0 for v in runs.values() for r in v)
     old = statistics.mean(r["cpu"] for r in runs["old"])
