@@ -22,7 +22,7 @@ from .inputs import array as _arr
 __all__ = [
     "hat", "vee", "rodrigues", "exp_twist", "poe", "transform_points", "reciprocal_product",
     "plucker_line", "revolute_twist", "common_perpendicular", "projected_intersection",
-    "line_distance",
+    "line_distance", "cross3", "norm3",
 ]
 
 
@@ -119,11 +119,36 @@ def transform_points(T, p):
     return (T[..., :3, :3] @ p[..., None])[..., 0] + T[..., :3, 3]
 
 
+def cross3(a, b):
+    """``np.cross`` of float arrays (..., 3) broadcast against each other, with its arithmetic term by term
+    (``a1 b2 - a2 b1``, ...) and without its axis handling: the hot paths' cross product."""
+    cp = np.empty(np.broadcast_shapes(a.shape[:-1], b.shape[:-1]) + (3,))
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    for k, (x, y, u, v) in enumerate(((a1, b2, a2, b1), (a2, b0, a0, b2), (a0, b1, a1, b0))):
+        c = cp[..., k]
+        np.multiply(x, y, out=c)
+        c -= u * v
+    return cp
+
+
+def norm3(x):
+    """Length of vectors (..., 3): ``np.linalg.norm(x, axis=-1)``'s arithmetic (sqrt((x0^2 + x1^2) + x2^2))
+    without its dispatch."""
+    x0, x1, x2 = x[..., 0], x[..., 1], x[..., 2]
+    return np.sqrt((x0 * x0 + x1 * x1) + x2 * x2)
+
+
 def reciprocal_product(a, b):
     """Reciprocal product ``w_a . v_b + w_b . v_a`` of screws (..., 6) (Turmell-Bot eq. 29)."""
     a = _arr("a", a, (6,))
     b = _arr("b", b, (6,))
-    return np.sum(a[..., :3] * b[..., 3:], -1) + np.sum(b[..., :3] * a[..., 3:], -1)
+    # the two sums written out (a sum over a last axis of three is slow): numpy's ``sum`` adds
+    # ((0 + x0) + x1) + x2, which differs from (x0 + x1) + x2 only in an all -0 sum (+0 there), so the
+    # terms in that order and one final ``+ 0.0`` give the same bits as the two ``np.sum``
+    wv = (a[..., 0] * b[..., 3] + a[..., 1] * b[..., 4]) + a[..., 2] * b[..., 5]
+    vw = (b[..., 0] * a[..., 3] + b[..., 1] * a[..., 4]) + b[..., 2] * a[..., 5]
+    return (wv + vw) + 0.0
 
 
 def plucker_line(p, q):
@@ -191,11 +216,11 @@ def common_perpendicular(p1, u1, p2, u2):
     t2 = (c * (d @ u1) - d @ u2) / den
     f1 = p1 + t1 * u1
     f2 = p2 + t2 * u2
-    n = np.cross(u1, u2)
+    n = cross3(u1, u2)
     n = n / np.linalg.norm(n)
     if (f2 - f1) @ n < 0:
         n = -n
-    return n, np.cross(f1, n), f1, f2
+    return n, cross3(f1, n), f1, f2
 
 
 def projected_intersection(p1, u1, p2, u2, plane_z=0.0):
@@ -227,5 +252,5 @@ def adjoint(T, xi):
     R = T[..., :3, :3]
     t = T[..., :3, 3]
     w = (R @ xi[..., :3, None])[..., 0]
-    v = (R @ xi[..., 3:, None])[..., 0] + np.cross(t, w)
+    v = (R @ xi[..., 3:, None])[..., 0] + cross3(t, w)
     return np.concatenate([w, v], -1)

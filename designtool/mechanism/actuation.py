@@ -76,6 +76,8 @@ class Motor:
 
     def __post_init__(self):
         object.__setattr__(self, "curve", tuple((float(t), float(n)) for t, n in self.curve))  # JSON lists too
+        # the curve as arrays (torque, speed), made once: speed_at_rpm reads them at every sizing
+        object.__setattr__(self, "_curve_arrays", np.array(self.curve).T if self.curve else None)
 
     def speed_at_rpm(self, torque_nm):
         """Speed at a torque: on the maker's measured curve, interpolated between its points, NaN (not held)
@@ -83,7 +85,7 @@ class Motor:
         tau = np.asarray(torque_nm, float)
         if not self.curve:
             return self.no_load_speed_rpm * np.maximum(0.0, 1.0 - tau / self.stall_torque_nm)
-        t, n = np.array(self.curve).T
+        t, n = self._curve_arrays
         with np.errstate(invalid="ignore"):
             return np.where(tau <= t[-1], np.interp(tau, t, n), np.nan)
 
@@ -251,7 +253,7 @@ def motor_fits(motor, rms_nm, peak_nm, speed_rpm, derating=None, pose_torque_nm=
         tau = np.where(np.isfinite(tau), tau, np.asarray(peak_nm, float)[..., None])
         need = np.asarray(pose_speed_rpm, float)
     with np.errstate(invalid="ignore"):
-        speed_ok = np.all(np.nan_to_num(motor.speed_at_rpm(tau), nan=-np.inf) >= need, -1)
+        speed_ok = np.all(motor.speed_at_rpm(tau) >= need, -1)  # NaN (beyond the curve) fails, as -inf did (need >= 0)
         return (motor.rated_torque_nm >= np.asarray(rms_nm), motor.peak_limit_nm(derating) >= np.asarray(peak_nm),
                 speed_ok, n_at)
 
@@ -410,7 +412,7 @@ class ActuationOptions:
         return float(np.exp(self.sheath_friction * np.radians(self.sheath_wrap_deg)))
 
 
-def length_hessian(layout, t1, t2):
+def length_hessian(layout, t1, t2, kin=None):
     """(n, 4, 2, 2) ``d2 L_i / dtheta_j dtheta_k`` of the cable lengths (mm/rad^2).
 
     With ``p(theta)`` a platform anchor moved by the PoE, ``dp/dtheta_j = w_j x p + v_j`` (spatial
@@ -419,10 +421,10 @@ def length_hessian(layout, t1, t2):
     ``d2L = (dp_j . dp_k - (u . dp_j)(u . dp_k)) / L + u . d2p_jk``.
     """
     t1, t2 = np.atleast_1d(t1), np.atleast_1d(t2)
-    P = layout.platform_anchor_positions(t1, t2)
-    X = layout.spatial_twists(t1, t2)
+    kin = layout.kinematics(t1, t2) if kin is None else kin  # ``kin``: the layout's kinematics at these poses
+    P, X = kin.anchors, kin.twists
     w, v = X[..., :3], X[..., 3:]
-    dp = np.cross(w[:, None, :, :], P[:, :, None, :]) + v[:, None, :, :]  # (n, 4, 2, 3)
+    dp = screws.cross3(w[:, None, :, :], P[:, :, None, :]) + v[:, None, :, :]  # (n, 4, 2, 3)
     d = P - layout.base_anchors
     Ln = np.linalg.norm(d, axis=-1)
     u = d / Ln[..., None]
@@ -430,17 +432,19 @@ def length_hessian(layout, t1, t2):
     for j in range(2):
         for k in range(2):
             a, b = min(j, k), max(j, k)
-            ddp[:, :, j, k] = np.cross(w[:, None, a], dp[:, :, b])
+            ddp[:, :, j, k] = screws.cross3(w[:, None, a], dp[:, :, b])
     udp = np.einsum("nci,ncji->ncj", u, dp)
     return ((np.einsum("ncji,ncki->ncjk", dp, dp) - udp[..., :, None] * udp[..., None, :]) / Ln[..., None, None]
             + np.einsum("nci,ncjki->ncjk", u, ddp))
 
 
-def stiffness_nm_rad(layout, t1, t2, tensions_n, ea_n):
-    """(elastic, geometric) stiffness matrices (2, 2) about (TC, ST) in N*m/rad at one pose (module doc)."""
-    A = np.swapaxes(layout.moment_arms(t1, t2), -1, -2)[0]  # (2, 4) mm
-    k = ea_n / layout.cable_lengths(t1, t2)[0]  # N/mm
-    H = length_hessian(layout, t1, t2)[0]  # (4, 2, 2) mm/rad^2
+def stiffness_nm_rad(layout, t1, t2, tensions_n, ea_n, kin=None):
+    """(elastic, geometric) stiffness matrices (2, 2) about (TC, ST) in N*m/rad at one pose (module doc);
+    ``kin``: the layout's kinematics at that pose, if already computed."""
+    kin = layout.kinematics(t1, t2) if kin is None else kin
+    A = np.swapaxes(kin.moments, -1, -2)[0]  # (2, 4) mm
+    k = ea_n / kin.lengths[0]  # N/mm
+    H = length_hessian(layout, t1, t2, kin)[0]  # (4, 2, 2) mm/rad^2
     elastic = A @ np.diag(k) @ A.T / 1000.0
     geometric = np.einsum("i,ijk->jk", np.asarray(tensions_n, float), H) / 1000.0
     return elastic, geometric
@@ -523,11 +527,32 @@ class Actuation:
         }
 
 
-def size_actuators(mech, grid_rad, load: loads.PatientLoad, options: ActuationOptions = ActuationOptions()) -> Actuation:
-    """Envelope, actuator and cable figures of a Turmell-Bot ``mech`` over the poses ``grid_rad`` (P, 2)."""
+def _cable_max(pw):
+    """``np.nanmax(pw, axis=(0, 1, 3))`` (the largest power of each cable) on a cable-major copy, one contiguous
+    pass per cable (a max does not depend on the order; the powers are >= 0, so no zero's sign is at stake)."""
+    return np.fmax.reduce(np.ascontiguousarray(np.moveaxis(pw, 2, 0)).reshape(pw.shape[2], -1), axis=1)
+
+
+def _cable_sum(pw):
+    """``np.nansum(pw, axis=2)`` (the summed power of each pose, corner and mode) written out in numpy's order
+    (((0 + x0) + x1) + x2) + x3 with NaN as 0: the same bits without the reduction over a short middle axis."""
+    z = np.where(np.isnan(pw), 0.0, pw)
+    out = 0.0 + z[:, :, 0]
+    for i in range(1, z.shape[2]):
+        out += z[:, :, i]
+    return out
+
+
+def size_actuators(mech, grid_rad, load: loads.PatientLoad, options: ActuationOptions = ActuationOptions(),
+                   kin=None, kin0=None) -> Actuation:
+    """Envelope, actuator and cable figures of a Turmell-Bot ``mech`` over the poses ``grid_rad`` (P, 2).
+    ``kin``, ``kin0``: the layout's kinematics (``Layout.kinematics``) at those poses and at the neutral pose,
+    when the caller has them (a design computes them once for all its checks)."""
     o = options.checked()
     x = np.asarray(grid_rad, float)
-    A, _, X = sweeps.structure(mech, x)
+    kin = mech.layout.kinematics(x[:, 0], x[:, 1]) if kin is None else kin
+    kin0 = mech.layout.kinematics(0.0, 0.0) if kin0 is None else kin0
+    A, X = kin.structure, kin.twists  # = sweeps.structure(mech, x)
     bg = screws.reciprocal_product(X, sweeps.external_wrench(mech, x, load.foot)[:, None, :])
     env = envelope.hold_envelope(A, bg, *load.therapy_torque_nmm, o.t_min_n, o.t_max_n)
     T = np.where(np.isfinite(env.peak_n)[..., None], env.tensions_n, np.nan)  # (P, 4 corners, n)
@@ -537,24 +562,24 @@ def size_actuators(mech, grid_rad, load: loads.PatientLoad, options: ActuationOp
     c = o.capstan_factor
     r_m = o.pulley_mm / 2000.0
     omega = np.radians(o.joint_speed_deg_s)
-    J = np.abs(mech.layout.length_jacobian(x[:, 0], x[:, 1]))  # (P, 4, 2) mm/rad
+    J = np.abs(kin.moments)  # (P, 4, 2) mm/rad: |length_jacobian| = |-moment arms|
     v = J * omega  # (P, n, 2) mm/s, moving about TC or about ST
     Tm = c * T
     pw = Tm[:, :, :, None] * v[:, None, :, :] / 1000.0  # (P, corner, n, mode) W
     has_pw = np.isfinite(pw).any()
-    L = mech.lengths(x)
+    L = kin.lengths
     stroke = L.max(0) - L.min(0)
     cables = load_cables()
     required = o.safety_factor * c * float(np.nanmax(peak)) if has else float("inf")
     cable = choose_cable(required, cables, o.cable) if np.isfinite(required) else (cables[o.cable] if o.cable else None)
     ok = cable is not None and np.isfinite(required) and cable.breaking_strength_n >= required
     zero = np.zeros((1, 2))
-    A0, _, X0 = sweeps.structure(mech, zero)
+    A0, X0 = kin0.structure, kin0.twists
     b0 = screws.reciprocal_product(X0, sweeps.external_wrench(mech, zero, load.foot)[:, None, :])
     p0, T0 = envelope.min_peak_tensions(A0, b0, o.pretension_n)
     T0 = T0[0]
     if cable is not None and np.all(np.isfinite(T0)):
-        el, geo = stiffness_nm_rad(mech.layout, 0.0, 0.0, T0, cable.axial_stiffness_n)
+        el, geo = stiffness_nm_rad(mech.layout, 0.0, 0.0, T0, cable.axial_stiffness_n, kin0)
     else:
         el = geo = np.full((2, 2), np.nan)
     speed_rpm = v.max(axis=(0, 2)) / (o.pulley_mm / 2.0) * 60.0 / (2 * np.pi)
@@ -566,6 +591,6 @@ def size_actuators(mech, grid_rad, load: loads.PatientLoad, options: ActuationOp
                           pose_tq, pose_rpm)
     return Actuation(o, load, env, np.degrees(x), peak, rms, c, c * peak * r_m, c * rms * r_m, v.max(axis=(0, 2)),
                      speed_rpm,
-                     np.nanmax(pw, axis=(0, 1, 3)) if has_pw else np.full(4, np.nan),
-                     float(np.nanmax(np.nansum(pw, axis=2))) if has_pw else float("nan"),
+                     _cable_max(pw) if has_pw else np.full(4, np.nan),
+                     float(np.nanmax(_cable_sum(pw))) if has_pw else float("nan"),
                      stroke, stroke / (np.pi * o.pulley_mm), required, cable, bool(ok), T0, el, geo, choice)

@@ -120,7 +120,7 @@ class Layout:
         t1 = np.atleast_1d(np.asarray(theta1_rad, float))
         t2 = np.atleast_1d(np.asarray(theta2_rad, float))
         P = self.platform_anchor_positions(t1, t2)
-        return np.linalg.norm(P - self.base_anchors, axis=-1)
+        return screws.norm3(P - self.base_anchors)
 
     def spatial_twists(self, theta1_rad, theta2_rad):
         """(n, 2, 6) spatial twists of TC and ST at the pose: ``xi1`` and ``Ad_{exp(xi1 t1)} xi2``."""
@@ -146,6 +146,36 @@ class Layout:
     def length_jacobian(self, theta1_rad, theta2_rad):
         """(n, 4, 2) cable velocity map ``dL_i/dtheta_j`` (mm/rad) = ``-(moment arm)``."""
         return -self.moment_arms(theta1_rad, theta2_rad)
+
+    def kinematics(self, theta1_rad, theta2_rad) -> PoseKinematics:
+        """The chain at n poses with each quantity computed once (the arithmetic of the methods above, so the
+        same numbers): a design reads its lengths, moment arms, structure matrices and clearance from one."""
+        t1 = np.atleast_1d(np.asarray(theta1_rad, float))
+        t2 = np.atleast_1d(np.asarray(theta2_rad, float))
+        P = self.platform_anchor_positions(t1, t2)
+        W = cable_wrenches(np.broadcast_to(self.base_anchors, P.shape), P)
+        X = self.spatial_twists(t1, t2)
+        return PoseKinematics(t1, t2, P, W, X, screws.reciprocal_product(W[:, :, None, :], X[:, None, :, :]),
+                              screws.norm3(P - self.base_anchors))
+
+
+@dataclasses.dataclass(frozen=True)
+class PoseKinematics:
+    """A layout at n poses (:meth:`Layout.kinematics`), radians and mm."""
+
+    theta1_rad: np.ndarray  # (n,)
+    theta2_rad: np.ndarray
+    anchors: np.ndarray  # (n, 4, 3) platform anchors moved by the PoE
+    wrenches: np.ndarray  # (n, 4, 6) unit cable wrenches
+    twists: np.ndarray  # (n, 2, 6) spatial twists of TC and ST
+    moments: np.ndarray  # (n, 4, 2) moment arms (N*mm per N), :meth:`Layout.moment_arms`
+    lengths: np.ndarray  # (n, 4) cable lengths, :meth:`Layout.cable_lengths`
+
+    @property
+    def structure(self):
+        """(n, 2, 4) structure matrix ``xi_j o $_i`` (:func:`designtool.mechanism.sweeps.structure`: the same
+        reciprocal products, so the same numbers), C-contiguous."""
+        return np.ascontiguousarray(np.swapaxes(self.moments, -1, -2))
 
 
 def synthesize_layout(tc: Axis, st: Axis, platform_z_mm, sensor_platform_radius_mm, sensor_base_radius_mm,
@@ -183,7 +213,7 @@ def synthesize_layout(tc: Axis, st: Axis, platform_z_mm, sensor_platform_radius_
     pivot_b = np.array([xp, yp, 0.0])
     pivot_p = np.array([xp, yp, platform_z_mm])
     z = np.array([0.0, 0.0, 1.0])
-    n1, n2 = np.cross(w1, z), np.cross(w2, z)
+    n1, n2 = screws.cross3(w1, z), screws.cross3(w2, z)
     g12, g21 = (float(v) for v in _kernels.half_angles(*w1, *w2))
     d1 = rz(-g12) @ n1
     d2 = rz(-g21) @ n2

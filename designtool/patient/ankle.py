@@ -27,11 +27,13 @@ The same (theta1, theta2) then gives the exact mirror trajectory.
 from __future__ import annotations
 
 import dataclasses
+import functools
 
 import numpy as np
 
 from ..core import chain, inputs
 from ..core.geometry import closest_point_to_line, rx, ry, rz
+from ..core.screws import cross3
 from . import anthropometry
 
 SIDES = ("right", "left")
@@ -80,12 +82,22 @@ AXIS_VARIANTS = ("published", "published+sd", "published-sd", "population-mean",
 
 
 def axis_directions(angles: AxisAngles):
-    """``(w_TC, w_ST)`` for the right foot: ``Rz(-a) Rx(-b) z`` and ``Ry(-c) Rz(-d) x``."""
-    a, b, c, d = np.radians([angles.tc_transverse_deg, angles.tc_leg_deg,
-                             angles.st_inclination_deg, angles.st_medial_deviation_deg])
-    w_tc = rz(-a) @ rx(-b) @ np.array([0.0, 0.0, 1.0])
-    w_st = ry(-c) @ rz(-d) @ np.array([1.0, 0.0, 0.0])
-    return w_tc, w_st
+    """``(w_TC, w_ST)`` for the right foot: ``Rz(-a) Rx(-b) z`` and ``Ry(-c) Rz(-d) x`` (kept for the last
+    angles asked, keyed by their exact bits: the presets recur design after design)."""
+    deg = np.array([angles.tc_transverse_deg, angles.tc_leg_deg, angles.st_inclination_deg,
+                    angles.st_medial_deviation_deg], float)
+    key = deg.tobytes()
+    got = _AXIS_DIRECTIONS.get(key)
+    if got is None:
+        a, b, c, d = np.radians(deg)
+        got = (rz(-a) @ rx(-b) @ np.array([0.0, 0.0, 1.0]), ry(-c) @ rz(-d) @ np.array([1.0, 0.0, 0.0]))
+        if len(_AXIS_DIRECTIONS) >= 64:  # bounded: emptied when full
+            _AXIS_DIRECTIONS.clear()
+        _AXIS_DIRECTIONS[key] = got
+    return got[0].copy(), got[1].copy()
+
+
+_AXIS_DIRECTIONS: dict = {}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -104,7 +116,7 @@ class Axis:
     def from_point_direction(cls, point, direction, field="axis"):
         w = inputs.unit_vector(f"{field}.direction", direction)
         p = inputs.vector3(f"{field}.point", point)
-        return cls(w, -np.cross(w, p), p)
+        return cls(w, -cross3(w, p), p)
 
     @classmethod
     def from_screw(cls, omega, nu, field="axis"):
@@ -124,13 +136,13 @@ class Axis:
             raise ValueError(f"{field}: pitch |omega_hat . nu| = {abs(pitch):.4g} mm exceeds {MAX_PITCH_MM} mm "
                              "(allowed range [0, 0.1] mm; not a pure rotation)")
         v = v - pitch * w
-        return cls(w, v, np.cross(w, v))
+        return cls(w, v, cross3(w, v))
 
     def mirrored(self):
         """Left/right mirror: ``omega -> -M omega``, ``point -> M point``."""
         w = -MIRROR @ self.omega
         p = MIRROR @ self.point
-        return Axis(w, -np.cross(w, p), p)
+        return Axis(w, -cross3(w, p), p)
 
     def to_json(self):
         return {"omega": self.omega.tolist(), "nu": self.nu.tolist(), "point": self.point.tolist()}
@@ -278,10 +290,17 @@ def sensor_geometry(height_mm, proportions, platform_z_mm):
     ring = np.stack([np.cos(ang), np.sin(ang), np.zeros(3)], -1)
     markers = r_p * ring + np.array([0.0, 0.0, platform_z_mm])
     centers = r_b * ring
+    exits = np.stack([centers[i] + q for i, q in enumerate(_module_exits())])
+    return SensorGeometry(r_p, r_b, MODULE_RADIUS_MM, platform_z_mm, markers, markers.mean(0), centers, exits)
+
+
+@functools.lru_cache(maxsize=None)
+def _module_exits():
+    """The wire exits of the three modules about their centres (3 of (3, 3)): constants of the marker angles."""
+    ang = np.radians(MARKER_ANGLES_DEG)
     c60, s60 = np.cos(np.pi / 3), np.sin(np.pi / 3)
     local = MODULE_RADIUS_MM * np.array([[1.0, 0.0, 0.0], [-c60, s60, 0.0], [-c60, -s60, 0.0]])
-    exits = np.stack([centers[i] + local @ rz(ang[i] - np.pi).T for i in range(3)])
-    return SensorGeometry(r_p, r_b, MODULE_RADIUS_MM, platform_z_mm, markers, markers.mean(0), centers, exits)
+    return tuple(local @ rz(ang[i] - np.pi).T for i in range(3))
 
 
 def _mirror_model(m: AnkleModel):
@@ -327,8 +346,8 @@ def build_ankle_model(spec: PatientSpec = PatientSpec()) -> AnkleModel:
         if abs(tc_in.omega @ st_in.omega) > 1 - 1e-9:
             raise ValueError("axes: the talocrural and subtalar axes are parallel")
         r2 = closest_point_to_line(st_in.point, st_in.omega, r1, tc_in.omega)
-        tc = Axis(tc_in.omega, -np.cross(tc_in.omega, r1), r1)
-        st = Axis(st_in.omega, -np.cross(st_in.omega, r2), r2)
+        tc = Axis(tc_in.omega, -cross3(tc_in.omega, r1), r1)
+        st = Axis(st_in.omega, -cross3(st_in.omega, r2), r2)
         w_tc, w_st = tc.omega, st.omega
         side_build = spec.side  # explicit axes are already in this foot's frame
     else:
@@ -345,8 +364,8 @@ def build_ankle_model(spec: PatientSpec = PatientSpec()) -> AnkleModel:
         r1 = np.array([0.0, 0.0, -d_s])
         phi = np.radians(90.0 - angles.st_inclination_deg)
         r2 = r1 + Q * np.array([np.cos(phi), 0.0, -np.sin(phi)])
-        tc = Axis(w_tc, -np.cross(w_tc, r1), r1)
-        st = Axis(w_st, -np.cross(w_st, r2), r2)
+        tc = Axis(w_tc, -cross3(w_tc, r1), r1)
+        st = Axis(w_st, -cross3(w_st, r2), r2)
         side_build = "right"
 
     model = AnkleModel(
