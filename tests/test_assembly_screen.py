@@ -343,3 +343,28 @@ def test_fast_layout_lookup_is_the_per_turn_lookup():
                 i, j = np.unravel_index(np.argmax(full.min(-1)), full.shape[:2])
                 assert (i, j) == np.unravel_index(np.argmax(best.min(-1)), best.shape[:2])
                 assert np.array_equal(full[i, j], best[i, j]) and (best >= full - 1e-9).all()
+
+
+def test_meter_off_sole_is_scipys_point_in_hull():
+    """``meter_checks.off_sole`` (the sole plates' hull as half-planes) against scipy's Delaunay
+    ``find_simplex`` of the same hull (the test it replaced, issue 32): a meter part (a small cube) put at
+    random places over two sole plates is under the foot exactly where one of its corners in the zone lies in
+    the triangulated hull; a part below the plates' underside or above the zone is never under the foot."""
+    from scipy.spatial import ConvexHull, Delaunay
+    from designtool.cad import meter_checks as MC
+
+    soles = [_part(m3.Manifold.cube([80.0, 60.0, 5.0]), "sole_plate_heel"),
+             _part(m3.Manifold.cube([70.0, 50.0, 5.0]).rotate([0.0, 0.0, 25.0]).translate([60.0, 40.0, 0.0]), "sole_plate_fore")]
+    xy = np.vstack([s.mesh.vertices[:, :2] for s in soles])
+    hull = Delaunay(xy[ConvexHull(xy).vertices])
+    rng = np.random.default_rng(3)
+    seen = set()
+    for x, y, z in zip(rng.uniform(-30, 150, 120), rng.uniform(-30, 120, 120), rng.uniform(-20, 80, 120)):
+        cube = _part(m3.Manifold.cube([4.0, 4.0, 4.0]).translate([x, y, z]), "sensor_module")
+        chk = MC.off_sole(soles + [cube], "fixed")
+        v = cube.mesh.vertices
+        v = v[(v[:, 2] >= -1e-6) & (v[:, 2] <= 5.0 + MC.HEEL_ZONE_MM)]
+        truth = bool(len(v)) and bool((hull.find_simplex(v[:, :2]) >= 0).any())
+        assert chk.passed == (not truth), (x, y, z)
+        seen.add(truth)
+    assert seen == {True, False}  # both verdicts met: the test can fail either way

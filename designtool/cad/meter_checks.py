@@ -21,6 +21,7 @@ METER_PARTS = ("sensor_base", "sensor_platform", "sensor_module", "reconfigurabl
 def is_meter(part):
     return part.startswith(METER_PARTS)
 METER_NAMES = METER_PARTS + ("Turmell-Meter base to", "sensor modules to")  # its parts and its screws' groups (prefixes)
+HULL_EPS_MM = 1e-9  # a point this close to the hull's edge counts as on it (inside)
 HEEL_ZONE_MM = 60.0  # the zone over the sole plates' top (the heel cup and the foot) a meter part must not enter
 
 
@@ -54,7 +55,7 @@ def fastened(joints, parts, config):
 def off_sole(parts, config):
     """Check ``meter_off_sole``: the meter's part meshes against the sole plates' footprint (their xy
     convex hulls) from the plates' underside to ``HEEL_ZONE_MM`` over their top (the sole, the heel cup, the foot)."""
-    from scipy.spatial import ConvexHull, Delaunay
+    from scipy.spatial import ConvexHull
 
     soles = [it for it in parts if config in it.configs and it.part.startswith("sole_plate")]
     if not soles:
@@ -62,7 +63,7 @@ def off_sole(parts, config):
     z0 = min(it.bbox[0][2] for it in soles)
     z1 = max(it.bbox[1][2] for it in soles) + HEEL_ZONE_MM
     xy = np.unique(np.vstack([np.asarray(it.mesh.vertices)[:, :2] for it in soles]), axis=0)
-    hull = Delaunay(xy[ConvexHull(xy).vertices])  # the hull's corners triangulated: the same region, a small triangulation
+    eq = ConvexHull(xy).equations  # the hull's edges: outward unit normal n and offset d, n . p + d <= 0 inside
     bad, n = [], 0
     for it in parts:
         if config not in it.configs or not is_meter(it.part):
@@ -70,7 +71,7 @@ def off_sole(parts, config):
         n += 1
         v = np.asarray(it.mesh.vertices)
         v = v[(v[:, 2] >= z0 - 1e-6) & (v[:, 2] <= z1)]
-        if len(v) and (hull.find_simplex(v[:, :2]) >= 0).any():
+        if len(v) and (np.max(v[:, :2] @ eq[:, :2].T + eq[:, 2], axis=1) <= HULL_EPS_MM).any():
             bad.append(it.name)
     detail = (f"no meter part on or over the sole plates ({n} checked)" if not bad else
               f"{len(bad)} meter parts under the foot: " + ", ".join(bad[:4]))
