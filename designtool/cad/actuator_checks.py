@@ -98,6 +98,11 @@ def case_solids(mg, T):
     return case.transform(J.affine(T)), horn.transform(J.affine(T))
 
 
+def _box(solid):
+    b = np.asarray(solid.bounding_box(), float)
+    return b[:3], b[3:]
+
+
 def _fit(rec, parts_built):
     import manifold3d as m3
     from . import joints as J
@@ -110,11 +115,14 @@ def _fit(rec, parts_built):
             continue
         base = m3.Manifold(m3.Mesh(np.asarray(p.part_mesh.vertices, np.float32), np.asarray(p.part_mesh.faces, np.uint32)))
         frames = {np.asarray(T, float).round(9).tobytes(): T for _, T in p.instances}  # both configurations: once
-        placed += [(p.name, base.transform(J.affine(T))) for T in frames.values()]
+        placed += [(p.name, s, _box(s)) for s in (base.transform(J.affine(T)) for T in frames.values())]
     worst, where = 0.0, []
     for k, T in enumerate(AC.motor_frames(rec)):
         for what, sol in zip(("case", "horn"), case_solids(mg, T)):
-            for name, s in placed:
+            lo, hi = _box(sol)
+            for name, s, (slo, shi) in placed:
+                if np.any(hi < slo) or np.any(shi < lo):  # boxes apart: the intersection is empty (volume 0), no boolean
+                    continue
                 v = (sol ^ s).volume()
                 if v > OVERLAP_MM3:
                     where.append(f"motor {k + 1} {what} in {name} ({v:.0f} mm3)")

@@ -32,10 +32,12 @@ def _xml_attr(text):
     return text.replace("&", "&amp;").replace('"', "&quot;").replace("<", "&lt;").replace(">", "&gt;")
 
 
-def threemf_model(objects, title=None):
+def threemf_model(objects, title=None, seen=None):
     """The 3MF core model XML (mm) of ``objects`` = [(name, vertices (n, 3), faces (m, 3))], one
     object and one build item each, coordinates to 0.1 um (3MF core specification 1.2, section 4);
-    ``title`` goes into the model's ``Title`` and ``Description`` metadata (section 3.4.1)."""
+    ``title`` goes into the model's ``Title`` and ``Description`` metadata (section 3.4.1); ``seen``: the
+    triangle lists already formatted (:func:`_triangles_xml`)."""
+    seen = {} if seen is None else seen
     out = ['<?xml version="1.0" encoding="UTF-8"?>\n<model unit="millimeter" xml:lang="en-US" '
            'xmlns="http://schemas.microsoft.com/3dmanufacturing/core/2015/02">\n']
     if title:
@@ -44,11 +46,10 @@ def threemf_model(objects, title=None):
     out.append("<resources>\n")
     for i, (name, v, f) in enumerate(objects, 1):
         v = np.round(np.asarray(v, float), 4) + 0.0  # + 0.0: no "-0.0000"
-        f = np.asarray(f, np.int64)
         out.append(f'<object id="{i}" name="{_xml_attr(name)}" type="model"><mesh><vertices>')
         out.append(('<vertex x="%.4f" y="%.4f" z="%.4f"/>' * len(v)) % tuple(v.ravel().tolist()))
         out.append("</vertices><triangles>")
-        out.append(('<triangle v1="%d" v2="%d" v3="%d"/>' * len(f)) % tuple(f.ravel().tolist()))
+        out.append(_triangles_xml(f, seen))
         out.append("</triangles></mesh></object>\n")
     out.append("</resources>\n<build>\n")
     out += [f'<item objectid="{i}"/>\n' for i in range(1, len(objects) + 1)]
@@ -56,13 +57,22 @@ def threemf_model(objects, title=None):
     return "".join(out).encode("utf-8")
 
 
-def threemf_bytes(objects, title=None, level=1):
+def _triangles_xml(f, seen):
+    """The ``<triangle>`` elements of the faces ``f`` (m, 3), formatted once for each face list in ``seen``
+    (a dict of one file or one build's plates: the copies of a part, the screws of one size, share theirs)."""
+    key = np.ascontiguousarray(f, np.int64).tobytes()
+    if key not in seen:
+        seen[key] = ('<triangle v1="%d" v2="%d" v3="%d"/>' * len(f)) % tuple(np.asarray(f, np.int64).ravel().tolist())
+    return seen[key]
+
+
+def threemf_bytes(objects, title=None, level=1, seen=None):
     """A 3MF package (zip with fixed timestamps: the same objects give the same bytes). Deflate level 1:
     a quarter larger than level 6 and a quarter of its CPU (0.04 against 0.14 s per default build)."""
     buf = io.BytesIO()
     with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as z:
         for name, body in (("[Content_Types].xml", _3MF_TYPES.encode()), ("_rels/.rels", _3MF_RELS.encode()),
-                           ("3D/3dmodel.model", threemf_model(objects, title))):
+                           ("3D/3dmodel.model", threemf_model(objects, title, seen))):
             info = zipfile.ZipInfo(name, date_time=(1980, 1, 1, 0, 0, 0))
             info.compress_type = zipfile.ZIP_DEFLATED
             info.external_attr = 0o644 << 16
@@ -70,8 +80,8 @@ def threemf_bytes(objects, title=None, level=1):
     return buf.getvalue()
 
 
-def _named_3mf(named_meshes, title=None):
-    return threemf_bytes([(name, m.vertices, m.faces) for name, m in named_meshes], title)
+def _named_3mf(named_meshes, title=None, seen=None):
+    return threemf_bytes([(name, m.vertices, m.faces) for name, m in named_meshes], title, seen=seen)
 
 
 def assembly_3mf(named_meshes, title="assembly view (shank frame, neutral pose): NOT a print plate, print plates/plate_N.3mf"):
@@ -114,8 +124,8 @@ def plate_layout(parts, printer):
 
 def plates(parts, printer):
     """3MF bytes of each print plate (:func:`plate_layout`)."""
-    layout = plate_layout(parts, printer)
-    return [_named_3mf(pl, f"print plate {i + 1} of {len(layout)} ({printer.name})") for i, pl in enumerate(layout)]
+    layout, seen = plate_layout(parts, printer), {}
+    return [_named_3mf(pl, f"print plate {i + 1} of {len(layout)} ({printer.name})", seen) for i, pl in enumerate(layout)]
 
 
 
