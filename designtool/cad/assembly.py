@@ -73,6 +73,19 @@ def _overlap_bb(a, b, shrink=0.0):
                 or b1[2] - e < a0[2])
 
 
+def _boxes(items):
+    """(lo, hi) (n, 3) arrays of the items' boxes, for :func:`_meeting`."""
+    return (np.array([it.bbox[0] for it in items], float).reshape(-1, 3), np.array([it.bbox[1] for it in items], float).reshape(-1, 3))
+
+
+def _meeting(box, boxes, shrink=0.0):
+    """(n,) :func:`_overlap_bb` of one box against every box of ``boxes`` (:func:`_boxes`) at once (the same
+    comparisons, in numpy)."""
+    (a0, a1), (lo, hi) = box, boxes
+    e = 2 * shrink
+    return np.all(np.asarray(a1, float) - e >= lo, axis=1) & np.all(hi - e >= np.asarray(a0, float), axis=1)
+
+
 TOUCH_MM = 0.02  # boxes closer than this count as touching, not meeting (overlap candidates)
 
 
@@ -201,7 +214,7 @@ def check_fastener_holes(joints, parts):
     of every clamped part, along the whole screw none of another part (the screw itself meeting a
     part is ``no_overlap``'s). Every probe of every joint is asked at once (:func:`probe.inside_many`)."""
     f_ = _Found("fastener_holes", 0, "every screw through holes in the parts it clamps only")
-    by_part = _by_part(parts)
+    by_part, pboxes = _by_part(parts), _boxes(parts)
     queries, verdicts = [], []  # (items, points); (configs, text, True: a problem when no point is inside)
     for j in joints:
         f = j.fastener
@@ -218,8 +231,9 @@ def check_fastener_holes(joints, parts):
         along = _ring_points(j, r0, r0, np.linspace(s_top + 0.1, j.tip_s - 0.1, max(3, int((j.tip_s - s_top) / 1.0))),
                              n_ang=8, n_rad=1)
         box = (tuple(along.min(0)), tuple(along.max(0)))
-        for it in parts:
-            if it.part in j.clamped or not (it.configs & cs) or not _overlap_bb(box, it.bbox):  # no probe in its box
+        for k in np.flatnonzero(_meeting(box, pboxes)):  # no probe in the others' boxes
+            it = parts[k]
+            if it.part in j.clamped or not (it.configs & cs):
                 continue
             queries.append(([it], along))
             verdicts.append((it.configs & cs, f"{j.group} / {j.name}: passes through {it.name}, which it does not clamp", False))
@@ -311,14 +325,16 @@ def check_overlaps(parts, hardware):
             f_.measure(cs, v)
             f_.add(cs, f"{a} x {b}: {v:.2f} mm3")
 
+    pboxes, hboxes = _boxes(parts), _boxes(hardware)
     for a in range(len(parts)):
-        for b in range(a + 1, len(parts)):
-            A, B = parts[a], parts[b]
+        A = parts[a]
+        for b in np.flatnonzero(_meeting(A.bbox, (pboxes[0][a + 1:], pboxes[1][a + 1:]), TOUCH_MM)) + a + 1:
+            B = parts[b]
             cs = A.configs & B.configs
-            if cs and _overlap_bb(A.bbox, B.bbox, TOUCH_MM):
+            if cs:
                 bad(cs, A.name, B.name, (A.solid ^ B.solid).volume())
     for it in parts:  # each screw, nut or washer whose box meets the part's, less those the screen puts apart
-        near = [h for h in hardware if it.configs & h.configs and _overlap_bb(it.bbox, h.bbox, TOUCH_MM)]
+        near = [hardware[k] for k in np.flatnonzero(_meeting(it.bbox, hboxes, TOUCH_MM)) if it.configs & hardware[k].configs]
         for h, apart in zip(near, surely_apart(it, near)):
             v = 0.0 if apart else (h.solid ^ it.solid).volume()
             if v > 1e-9:

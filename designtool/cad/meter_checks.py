@@ -25,25 +25,27 @@ HULL_EPS_MM = 1e-9  # a point this close to the hull's edge counts as on it (ins
 HEEL_ZONE_MM = 60.0  # the zone over the sole plates' top (the heel cup and the foot) a meter part must not enter
 
 
-def _in_box(p, bbox, pad=0.05):
-    lo, hi = np.asarray(bbox[0]) - pad, np.asarray(bbox[1]) + pad
-    return bool(np.all(p >= lo) and np.all(p <= hi))
+BOX_PAD_MM = 0.05  # a screw's grip point holds a part when it lies in the part's box grown by this
 
 
 def fastened(joints, parts, config):
     """Check ``meter_fastened`` of one configuration (``parts``: :class:`~designtool.cad.assembly.Item`)."""
     loose, n = [], 0
     mine = [j for j in joints if j.config in ("both", config)]
+    grips = {}  # id(joint) -> its 9 points over the grip (Joint.point of each s, all at once)
     for it in parts:
         if config not in it.configs or not is_meter(it.part):
             continue
         n += 1
         hold = 0
+        lo, hi = np.asarray(it.bbox[0]) - BOX_PAD_MM, np.asarray(it.bbox[1]) + BOX_PAD_MM
         for j in mine:
             if it.part not in j.clamped:
                 continue
-            s = np.linspace(0.05, j.grip_mm - 0.05, 9)
-            if any(_in_box(j.point(v), it.bbox) for v in s):
+            if id(j) not in grips:
+                s = np.linspace(0.05, j.grip_mm - 0.05, 9)
+                grips[id(j)] = np.asarray(j.face, float) + s[:, None] * np.asarray(j.axis, float)
+            if np.all((grips[id(j)] >= lo) & (grips[id(j)] <= hi), axis=1).any():
                 hold += 1
         if hold == 0:
             loose.append(it.name)

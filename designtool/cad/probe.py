@@ -128,13 +128,23 @@ def _plan_distance(t):
     return np.where(through, 0.0, np.minimum(np.minimum(seg(a, b), seg(b, c)), seg(c, a)))
 
 
+def _boxes_meet(lo, hi, box_lo, box_hi):
+    """(i, k) of every box ``i`` of (lo, hi) (n, 3) that meets box ``k`` of (box_lo, box_hi) (c, 3), in row-major
+    order: the n x c table on x and y (four 2D comparisons, not six on an n x c x 3 array), z on its pairs."""
+    m = (lo[:, 0, None] <= box_hi[None, :, 0]) & (hi[:, 0, None] >= box_lo[None, :, 0])
+    m &= lo[:, 1, None] <= box_hi[None, :, 1]
+    m &= hi[:, 1, None] >= box_lo[None, :, 1]
+    i, k = np.nonzero(m)
+    z = (lo[i, 2] <= box_hi[k, 2]) & (hi[i, 2] >= box_lo[k, 2])
+    return i[z], k[z]
+
+
 def cylinders_clear(tri, lo, hi, frames, r, s_lo, s_hi, box_lo, box_hi):
     """(c,) True for each cylinder that no triangle crosses: cylinder k has the axis z of the frame
     ``frames[k]`` (4 x 4, cylinder -> world), radius ``r`` (or ``r[k]``), z in [s_lo[k], s_hi[k]] and the world box
     (box_lo[k], box_hi[k]); ``tri`` (n, 3, 3) the triangles with their boxes ``lo``, ``hi``. Only the
     (triangle, cylinder) pairs whose boxes meet are measured."""
-    near = np.all(lo[:, None] <= box_hi[None], axis=2) & np.all(hi[:, None] >= box_lo[None], axis=2)
-    fi, ci = np.nonzero(near)
+    fi, ci = _boxes_meet(lo, hi, box_lo, box_hi)
     clear = np.ones(len(frames), bool)
     if not len(fi):
         return clear
