@@ -133,7 +133,8 @@ def part_items(parts, configs=CONFIGS):
             sol = base.transform(J.affine(T))
             mesh = p.part_mesh.copy()
             mesh.apply_transform(T)
-            out[key] = Item(f"{p.file[:-4]}#{count[cfg]}", p.name, sol, _bbox(sol), frozenset((cfg,)), None, p.body, mesh)
+            out[key] = Item(f"{p.file[:-4]}#{count[cfg]}", p.name, sol, _bbox(sol), frozenset((cfg,)), None, p.body, mesh,
+                            cache={"placed": (p.file, np.asarray(T, float))})
     return list(out.values())
 
 
@@ -314,6 +315,16 @@ def check_splice_contact(parts_built, items):
     return f_
 
 
+def _relative_pose(A, B):
+    """(file of A, file of B, B's placement in A's frame to 1e-9) of two part items, or None: two pairs with the same
+    key are the same two meshes in the same relative pose (the four actuators' drum, bridge and unit), so
+    their shared volume is one figure (measured once; the placements differ by a turn: rounding, 1e-14 mm3)."""
+    pa, pb = A.cache.get("placed"), B.cache.get("placed")
+    if pa is None or pb is None:
+        return None
+    return pa[0], pb[0], ((np.linalg.inv(pa[1]) @ pb[1]).round(9) + 0.0).tobytes()  # + 0.0: no -0.0
+
+
 def check_overlaps(parts, hardware):
     """Part x part (pairs whose boxes meet), hardware x part (pairs whose boxes meet and that the
     screen :func:`surely_apart` does not put apart), hardware x hardware of different joints (pairs whose boxes meet); in a configuration both are in."""
@@ -326,13 +337,19 @@ def check_overlaps(parts, hardware):
             f_.add(cs, f"{a} x {b}: {v:.2f} mm3")
 
     pboxes, hboxes = _boxes(parts), _boxes(hardware)
+    seen = {}  # (file, file, relative pose to 1e-9): the volume of a pair of parts met before in the same relative pose
     for a in range(len(parts)):
         A = parts[a]
         for b in np.flatnonzero(_meeting(A.bbox, (pboxes[0][a + 1:], pboxes[1][a + 1:]), TOUCH_MM)) + a + 1:
             B = parts[b]
             cs = A.configs & B.configs
             if cs:
-                bad(cs, A.name, B.name, (A.solid ^ B.solid).volume())
+                key = _relative_pose(A, B)
+                if key is None or key not in seen:
+                    v = (A.solid ^ B.solid).volume()
+                    if key is not None:
+                        seen[key] = v
+                bad(cs, A.name, B.name, v if key is None else seen[key])
     for it in parts:  # each screw, nut or washer whose box meets the part's, less those the screen puts apart
         near = [hardware[k] for k in np.flatnonzero(_meeting(it.bbox, hboxes, TOUCH_MM)) if it.configs & hardware[k].configs]
         for h, apart in zip(near, surely_apart(it, near)):

@@ -29,13 +29,29 @@ def schema():
     return read_json("schema", SCHEMA_PATH)
 
 
+# jsonschema's optional string-format checkers (jsonschema/_format.py, each behind ``except ImportError``):
+# the schema checks no formats, so they are kept from loading while jsonschema imports (issue 32: ~0.2-0.4 s
+# CPU of a build process, isoduration with arrow and dateutil, rfc3986_validator, ...), then let be (``idna``
+# and the others import normally afterwards, for whoever else uses them)
+FORMAT_PACKAGES = ("fqdn", "idna", "rfc3987", "rfc3986_validator", "rfc3339_validator", "webcolors", "jsonpointer",
+                   "uri_template", "isoduration")
+
+
 @functools.lru_cache(maxsize=1)
 def _validator():
     """The schema's validator, made once per process. The schema checks no string formats, so
     jsonschema's optional IRI grammar package (``rfc3987_syntax``, whose lark grammars take ~1.5 s to
-    compile at import when some other tool installed it) is kept from loading."""
+    compile at import when some other tool installed it) is kept from loading, and the other format
+    checkers' packages (:data:`FORMAT_PACKAGES`) while jsonschema imports."""
     sys.modules.setdefault("rfc3987_syntax", None)  # None in sys.modules: "import rfc3987_syntax" fails fast
-    import jsonschema
+    held = [m for m in FORMAT_PACKAGES if m not in sys.modules] if "jsonschema" not in sys.modules else []
+    sys.modules.update(dict.fromkeys(held))
+    try:
+        import jsonschema
+    finally:
+        for m in held:
+            if sys.modules.get(m, 0) is None:
+                del sys.modules[m]
 
     cls = jsonschema.validators.validator_for(schema())
     cls.check_schema(schema())
