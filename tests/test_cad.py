@@ -746,6 +746,28 @@ def test_sectors_cut_in_2d_are_the_3d_sectors(rec, builder):
         assert sum(p.volume() - m.volume() for m, p in got) > 1.0
 
 
+def test_blas_runs_on_one_thread_when_designtool_loads_numpy():
+    """designtool imported before numpy: OpenBLAS starts no pool thread (the process has one thread after
+    numpy's import); numpy imported first: its pool is the default (a thread more, on two CPUs); a value the
+    user set is kept (issue 32: the pool only spins on our small matrices)."""
+    if not hasattr(os, "sched_getaffinity") or len(os.sched_getaffinity(0)) < 2 or not os.path.isdir("/proc/self/task"):
+        pytest.skip("needs two CPUs and /proc/self/task")
+    env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_NUM_THREADS"}
+    code = "{}; import os; print(len(os.listdir('/proc/self/task')), os.environ.get('OPENBLAS_NUM_THREADS'))"
+    got = {}
+    for first, extra in (("import designtool, numpy", {}), ("import numpy, designtool", {}),
+                         ("import designtool, numpy", {"OPENBLAS_NUM_THREADS": "2"})):
+        r = subprocess.run([sys.executable, "-c", code.format(first)], capture_output=True, text=True, env={**env, **extra},
+                           timeout=120)
+        assert r.returncode == 0, r.stderr
+        got[(first, bool(extra))] = r.stdout.split()
+    assert got[("import designtool, numpy", False)] == ["1", "1"]
+    threads, var = got[("import numpy, designtool", False)]
+    assert int(threads) >= 2 and var == "None"
+    threads, var = got[("import designtool, numpy", True)]
+    assert int(threads) >= 2 and var == "2"
+
+
 def test_booleans_run_on_one_thread_and_the_mask_is_restored():
     """manifold3d's pool is sized to one thread when designtool's geometry is first imported, also
     from a thread that is not the main one (a Dask worker imports it on its task thread): a fresh

@@ -62,6 +62,12 @@ BASELINE_COMMIT = "bee94b9"  # main before issue 32's speed work: the ratios' ba
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 
 
+# the user's BLAS setting as the session started: designtool sets OPENBLAS_NUM_THREADS=1 in a process that imports it
+# before numpy (designtool/__init__.py), and a benchmark that imports designtool here would hand that to the old tree's
+# children too; each tree runs under the user's environment and makes its own choice
+_USER_BLAS_THREADS = os.environ.get("OPENBLAS_NUM_THREADS")
+
+
 class Tree:
     """One source tree of designtool (``name``: "old" for the pinned commit, "new" for this tree) run in
     fresh Python processes with PYTHONPATH on it, so both sides pay the same interpreter and import costs."""
@@ -72,6 +78,9 @@ class Tree:
     def env(self):
         env = dict(os.environ, PYTHONPATH=str(self.path), MPLBACKEND="Agg", PYTHONDONTWRITEBYTECODE="")
         env.pop("PYTHONSTARTUP", None)
+        env.pop("OPENBLAS_NUM_THREADS", None)
+        if _USER_BLAS_THREADS is not None:
+            env["OPENBLAS_NUM_THREADS"] = _USER_BLAS_THREADS
         return env
 
     def run(self, args, cwd=None, timeout=1800):
