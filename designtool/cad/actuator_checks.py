@@ -103,7 +103,7 @@ def _box(solid):
     return b[:3], b[3:]
 
 
-def _fit(rec, parts_built):
+def _fit(rec, parts_built, made=None):
     import manifold3d as m3
     from . import joints as J
     from .parts import actuator as AC
@@ -113,7 +113,9 @@ def _fit(rec, parts_built):
     for p in parts_built:
         if p.body != "actuator":
             continue
-        base = m3.Manifold(m3.Mesh(np.asarray(p.part_mesh.vertices, np.float32), np.asarray(p.part_mesh.faces, np.uint32)))
+        base = (made or {}).get(p.file)  # the assembly's own manifold of this part (assembly.part_manifolds), or made here alike
+        if base is None:
+            base = m3.Manifold(m3.Mesh(np.asarray(p.part_mesh.vertices, np.float32), np.asarray(p.part_mesh.faces, np.uint32)))
         frames = {np.asarray(T, float).round(9).tobytes(): T for _, T in p.instances}  # both configurations: once
         placed += [(p.name, s, _box(s)) for s in (base.transform(J.affine(T)) for T in frames.values())]
     worst, where = 0.0, []
@@ -137,8 +139,9 @@ def _fit(rec, parts_built):
                  f"printed actuator part; horn screws M2 x {st.horn_screw_mm} engage {e:.1f} of {mg.horn_thread_depth_mm:g} mm")
 
 
-def checks(rec, parts_built):
-    """The actuator checks of a part set (() without an actuator unit)."""
+def checks(rec, parts_built, made=None):
+    """The actuator checks of a part set (() without an actuator unit); ``made``: {file: manifold of the part
+    mesh} already made (:func:`designtool.cad.assembly.part_manifolds`)."""
     if not any(p.name == "actuator_unit" for p in parts_built):
         return ()
-    return (_radial(rec), _fleet(rec), _fit(rec, parts_built))
+    return (_radial(rec), _fleet(rec), _fit(rec, parts_built, made))

@@ -114,6 +114,12 @@ def to_manifold(mesh):
     return m3.Manifold(m3.Mesh(np.asarray(mesh.vertices, np.float32), np.asarray(mesh.faces, np.uint32)))
 
 
+def part_manifolds(items):
+    """{file: :func:`to_manifold` of its part mesh, in the part frame} of the part items (:func:`part_items`
+    made each once: the splice and actuator checks take them from there)."""
+    return {it.cache["placed"][0]: it.cache["base"] for it in items if "base" in it.cache}
+
+
 def part_items(parts, configs=CONFIGS):
     """The part instances of the configurations as :class:`Item` (names as
     :func:`designtool.cad.build.assembly_meshes`): an instance placed alike in both is one item."""
@@ -134,7 +140,7 @@ def part_items(parts, configs=CONFIGS):
             mesh = p.part_mesh.copy()
             mesh.apply_transform(T)
             out[key] = Item(f"{p.file[:-4]}#{count[cfg]}", p.name, sol, _bbox(sol), frozenset((cfg,)), None, p.body, mesh,
-                            cache={"placed": (p.file, np.asarray(T, float))})
+                            cache={"placed": (p.file, np.asarray(T, float)), "base": base})
     return list(out.values())
 
 
@@ -293,12 +299,12 @@ def check_fastener_seating(joints, parts):
 
 def check_splice_contact(parts_built, items):
     f_ = _Found("splice_contact", 0, "every splice bar on the two segments it joins")
-    by_part = _by_part(items)
+    by_part, made = _by_part(items), part_manifolds(items)
     for p in parts_built:
         if not p.name.endswith("_splice"):
             continue
         ring = p.name[: -len("_splice")]
-        bar = to_manifold(p.part_mesh)
+        bar = made[p.file] if p.file in made else to_manifold(p.part_mesh)
         seen = {}
         for cfg, T in p.instances:
             key = np.asarray(T, float).round(9).tobytes()
@@ -554,7 +560,7 @@ def _assembly_report(rec, parts_built, configs):
     checks = check_assembly(parts_built, configs, solids)
     from . import actuator_checks  # the servo's load, fleet angle and fit (issue 27)
 
-    act = actuator_checks.checks(rec, parts_built)
+    act = actuator_checks.checks(rec, parts_built, part_manifolds(solids[1]))
     meter = {}
     for cfg in configs:
         paths = cable_paths(rec, parts_built, cfg, solids=solids)
