@@ -147,7 +147,7 @@ def test_assembly_checks(trees):
     sets = runs["new"][0]["configs"]
     old = min(min(r["cpu"]) for r in runs["old"]) / sets
     new = min(min(r["cpu"]) for r in runs["new"]) / sets
-    _judge("speed assembly checks (per ring set)", old, new, 0.35, guard=0.60, ring_sets=sets)
+    _judge("speed assembly checks (per ring set)", old, new, 0.35, guard=0.45, ring_sets=sets)  # 0.37 at load 9 (docs/batch.md)
 
 
 @pytest.fixture(scope="module")
