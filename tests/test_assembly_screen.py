@@ -368,3 +368,24 @@ def test_meter_off_sole_is_scipys_point_in_hull():
         assert chk.passed == (not truth), (x, y, z)
         seen.add(truth)
     assert seen == {True, False}  # both verdicts met: the test can fail either way
+
+
+def test_polar_field_is_the_least_distance_to_every_polygon():
+    """``meter_module.polar_field`` (each polygon asked only for the points its bounding circle may bring nearer,
+    issue 32) is, value for value, the least of ``point_distance`` over every polygon of every plan at every cell
+    (the brute force), on the sensor modules' two plans of the default design."""
+    from designtool.cad.parts import meter_module as MM
+    from designtool.design import build_design
+    from designtool.io.manifest import record_of
+
+    rec = record_of(build_design())
+    plans = tuple(MM.ModulePlan(rec.radii.sensor_module, u) for u in sorted(set(MM.SENSOR.exit_u_mm.values())))
+    fields = MM.polar_field.__wrapped__(plans)
+    n_rho, n_psi = fields[0].shape
+    rho = np.arange(n_rho) * MM.FIELD_RHO_MM
+    psi = np.radians(np.arange(n_psi) * MM.FIELD_PSI_DEG)
+    X = np.stack([rho[:, None] * np.cos(psi)[None], rho[:, None] * np.sin(psi)[None]], -1).reshape(-1, 2)
+    for k, field in enumerate(fields):
+        brute = np.min([MM.point_distance(X, V) for p in plans for V in p.layers[k][2]], axis=0)
+        assert np.array_equal(field.ravel(), brute), k
+        assert (field == 0).any() and (field > 0).any()

@@ -383,7 +383,12 @@ def polar_field(plans):
         f = np.full(len(X), np.inf)
         for p in plans:
             for V in p.layers[k][2]:
-                f = np.minimum(f, point_distance(X, V))
+                # only the points this polygon may be nearer to than the field so far: its distance is at least the
+                # distance to its bounding circle (1e-6 mm spare), so the others keep f (the same field, a third of the work)
+                V = np.asarray(V, float)
+                c = V.mean(0)
+                near = np.flatnonzero(np.hypot(X[:, 0] - c[0], X[:, 1] - c[1]) - np.hypot(*(V - c).T).max() - 1e-6 < f)
+                f[near] = np.minimum(f[near], point_distance(X[near], V))
         out.append(f.reshape(len(rho), len(psi)))
     return tuple(out)
 
