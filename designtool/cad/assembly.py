@@ -73,6 +73,19 @@ def _overlap_bb(a, b, shrink=0.0):
                 or b1[2] - e < a0[2])
 
 
+def _boxes(items):
+    """(lo, hi) (n, 3) arrays of the items' boxes, for :func:`_meeting`."""
+    return (np.array([it.bbox[0] for it in items], float).reshape(-1, 3), np.array([it.bbox[1] for it in items], float).reshape(-1, 3))
+
+
+def _meeting(box, boxes, shrink=0.0):
+    """(n,) :func:`_overlap_bb` of one box against every box of ``boxes`` (:func:`_boxes`) at once (the same
+    comparisons, in numpy)."""
+    (a0, a1), (lo, hi) = box, boxes
+    e = 2 * shrink
+    return np.all(np.asarray(a1, float) - e >= lo, axis=1) & np.all(hi - e >= np.asarray(a0, float), axis=1)
+
+
 TOUCH_MM = 0.02  # boxes closer than this count as touching, not meeting (overlap candidates)
 
 
@@ -101,6 +114,12 @@ def to_manifold(mesh):
     return m3.Manifold(m3.Mesh(np.asarray(mesh.vertices, np.float32), np.asarray(mesh.faces, np.uint32)))
 
 
+def part_manifolds(items):
+    """{file: :func:`to_manifold` of its part mesh, in the part frame} of the part items (:func:`part_items`
+    made each once: the splice and actuator checks take them from there)."""
+    return {it.cache["placed"][0]: it.cache["base"] for it in items if "base" in it.cache}
+
+
 def part_items(parts, configs=CONFIGS):
     """The part instances of the configurations as :class:`Item` (names as
     :func:`designtool.cad.build.assembly_meshes`): an instance placed alike in both is one item."""
@@ -120,7 +139,8 @@ def part_items(parts, configs=CONFIGS):
             sol = base.transform(J.affine(T))
             mesh = p.part_mesh.copy()
             mesh.apply_transform(T)
-            out[key] = Item(f"{p.file[:-4]}#{count[cfg]}", p.name, sol, _bbox(sol), frozenset((cfg,)), None, p.body, mesh)
+            out[key] = Item(f"{p.file[:-4]}#{count[cfg]}", p.name, sol, _bbox(sol), frozenset((cfg,)), None, p.body, mesh,
+                            cache={"placed": (p.file, np.asarray(T, float)), "base": base})
     return list(out.values())
 
 
@@ -201,7 +221,7 @@ def check_fastener_holes(joints, parts):
     of every clamped part, along the whole screw none of another part (the screw itself meeting a
     part is ``no_overlap``'s). Every probe of every joint is asked at once (:func:`probe.inside_many`)."""
     f_ = _Found("fastener_holes", 0, "every screw through holes in the parts it clamps only")
-    by_part = _by_part(parts)
+    by_part, pboxes = _by_part(parts), _boxes(parts)
     queries, verdicts = [], []  # (items, points); (configs, text, True: a problem when no point is inside)
     for j in joints:
         f = j.fastener
@@ -218,8 +238,9 @@ def check_fastener_holes(joints, parts):
         along = _ring_points(j, r0, r0, np.linspace(s_top + 0.1, j.tip_s - 0.1, max(3, int((j.tip_s - s_top) / 1.0))),
                              n_ang=8, n_rad=1)
         box = (tuple(along.min(0)), tuple(along.max(0)))
-        for it in parts:
-            if it.part in j.clamped or not (it.configs & cs) or not _overlap_bb(box, it.bbox):  # no probe in its box
+        for k in np.flatnonzero(_meeting(box, pboxes)):  # no probe in the others' boxes
+            it = parts[k]
+            if it.part in j.clamped or not (it.configs & cs):
                 continue
             queries.append(([it], along))
             verdicts.append((it.configs & cs, f"{j.group} / {j.name}: passes through {it.name}, which it does not clamp", False))
@@ -278,12 +299,12 @@ def check_fastener_seating(joints, parts):
 
 def check_splice_contact(parts_built, items):
     f_ = _Found("splice_contact", 0, "every splice bar on the two segments it joins")
-    by_part = _by_part(items)
+    by_part, made = _by_part(items), part_manifolds(items)
     for p in parts_built:
         if not p.name.endswith("_splice"):
             continue
         ring = p.name[: -len("_splice")]
-        bar = to_manifold(p.part_mesh)
+        bar = made[p.file] if p.file in made else to_manifold(p.part_mesh)
         seen = {}
         for cfg, T in p.instances:
             key = np.asarray(T, float).round(9).tobytes()
@@ -300,6 +321,16 @@ def check_splice_contact(parts_built, items):
     return f_
 
 
+def _relative_pose(A, B):
+    """(file of A, file of B, B's placement in A's frame to 1e-9) of two part items, or None: two pairs with the same
+    key are the same two meshes in the same relative pose (the four actuators' drum, bridge and unit), so
+    their shared volume is one figure (measured once; the placements differ by a turn: rounding, 1e-14 mm3)."""
+    pa, pb = A.cache.get("placed"), B.cache.get("placed")
+    if pa is None or pb is None:
+        return None
+    return pa[0], pb[0], ((np.linalg.inv(pa[1]) @ pb[1]).round(9) + 0.0).tobytes()  # + 0.0: no -0.0
+
+
 def check_overlaps(parts, hardware):
     """Part x part (pairs whose boxes meet), hardware x part (pairs whose boxes meet and that the
     screen :func:`surely_apart` does not put apart), hardware x hardware of different joints (pairs whose boxes meet); in a configuration both are in."""
@@ -311,14 +342,22 @@ def check_overlaps(parts, hardware):
             f_.measure(cs, v)
             f_.add(cs, f"{a} x {b}: {v:.2f} mm3")
 
+    pboxes, hboxes = _boxes(parts), _boxes(hardware)
+    seen = {}  # (file, file, relative pose to 1e-9): the volume of a pair of parts met before in the same relative pose
     for a in range(len(parts)):
-        for b in range(a + 1, len(parts)):
-            A, B = parts[a], parts[b]
+        A = parts[a]
+        for b in np.flatnonzero(_meeting(A.bbox, (pboxes[0][a + 1:], pboxes[1][a + 1:]), TOUCH_MM)) + a + 1:
+            B = parts[b]
             cs = A.configs & B.configs
-            if cs and _overlap_bb(A.bbox, B.bbox, TOUCH_MM):
-                bad(cs, A.name, B.name, (A.solid ^ B.solid).volume())
+            if cs:
+                key = _relative_pose(A, B)
+                if key is None or key not in seen:
+                    v = (A.solid ^ B.solid).volume()
+                    if key is not None:
+                        seen[key] = v
+                bad(cs, A.name, B.name, v if key is None else seen[key])
     for it in parts:  # each screw, nut or washer whose box meets the part's, less those the screen puts apart
-        near = [h for h in hardware if it.configs & h.configs and _overlap_bb(it.bbox, h.bbox, TOUCH_MM)]
+        near = [hardware[k] for k in np.flatnonzero(_meeting(it.bbox, hboxes, TOUCH_MM)) if it.configs & hardware[k].configs]
         for h, apart in zip(near, surely_apart(it, near)):
             v = 0.0 if apart else (h.solid ^ it.solid).volume()
             if v > 1e-9:
@@ -521,7 +560,7 @@ def _assembly_report(rec, parts_built, configs):
     checks = check_assembly(parts_built, configs, solids)
     from . import actuator_checks  # the servo's load, fleet angle and fit (issue 27)
 
-    act = actuator_checks.checks(rec, parts_built)
+    act = actuator_checks.checks(rec, parts_built, part_manifolds(solids[1]))
     meter = {}
     for cfg in configs:
         paths = cable_paths(rec, parts_built, cfg, solids=solids)
