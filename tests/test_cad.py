@@ -255,7 +255,7 @@ def test_posts_put_the_cable_exit_at_the_anchor(rec, part_set, config):
         found = []
         for m in posts:
             v = m.vertices
-            ring = v[(np.abs(v[:, 2] - want[2]) < 1e-4) & (np.linalg.norm(v[:, :2] - want[:2], axis=1) < P.post_mouth_d() / 2 + 0.5)]
+            ring = v[(np.abs(v[:, 2] - want[2]) < 1e-4) & (np.linalg.norm(v[:, :2] - want[:2], axis=1) < P.post_mouth_d(rec) / 2 + 0.5)]
             if len(ring) >= 8:
                 found.append(ring[:, :2].mean(0))
         assert len(found) == 1, (a.cable, len(found))

@@ -29,11 +29,23 @@ WALL_MM = 2.0  # the printable minimum (docs/parts.md)
 
 PATIENTS = {"default": {}, "female_p5": dict(sex="female", percentile=5.0), "male_p95": dict(sex="male", percentile=95.0),
             "h1400": dict(height_mm=1400.0)}
+WIDE_ROW = (30.0, -145.0, 85.0, -90.0)  # a reconfigurable size's holes on its 132.5 / 180 mm rings: the cables lean 40+ deg
+DESIGNS = {  # name: (PatientSpec keywords, DesignOptions keywords) of the designs whose posts are measured
+    **{k: (kw, {}) for k, kw in PATIENTS.items()},
+    "wide_1560": (dict(height_mm=1560.0), dict(robot_platform_radius_mm=132.5, robot_base_radius_mm=180.0,
+                                               anchor_angles_deg=(WIDE_ROW, WIDE_ROW))),
+    "default_r115": ({}, dict(robot_platform_radius_mm=115.0)),  # a 30 deg turn on a ring where a 35 deg mouth needs 2 steps
+}
+# ISO 4762 M4 socket head: dk 7.0 mm (docs/parts.md's table), counterbored at dk + 0.4; the 3 mm cable hole
+M4_COUNTERBORE_D = 7.0 + 0.4
+CABLE_HOLE_D = 3.0
 
 
 @pytest.fixture(scope="module")
 def records():
-    return {k: record_of(build_design(PatientSpec(**kw))) for k, kw in PATIENTS.items()}
+    from designtool.design import DesignOptions
+
+    return {k: record_of(build_design(PatientSpec(**kw), DesignOptions(**opt))) for k, (kw, opt) in DESIGNS.items()}
 
 
 def _stl_mesh(solid):
@@ -46,11 +58,16 @@ def posts(records):
     return {k: _stl_mesh(P.anchor_post(r).solid) for k, r in records.items()}
 
 
+_TURNS = {}
+
+
 def _max_exit_turn_deg(rec, n=29):
     """The largest angle between the post's hole (the platform's z axis: the post turns with it) and the cable
     toward its base eyelet over an n x n ROM grid, PoE by modern_robotics."""
     from helpers import mr_foot_poses
 
+    if (id(rec), n) in _TURNS:
+        return _TURNS[id(rec), n][1]
     worst = 0.0
     for config in PC.CONFIGS:
         base, plat = PC.cable_ends(rec, config)
@@ -58,10 +75,17 @@ def _max_exit_turn_deg(rec, n=29):
             for i in range(4):
                 d = T[:3, :3].T @ (base[i] - (T[:3, :3] @ plat[i] + T[:3, 3]))
                 worst = max(worst, math.degrees(math.acos(d[2] / np.linalg.norm(d))))
+    _TURNS[id(rec), n] = (rec, worst)  # (the record kept: its id stays its own)
     return worst
 
 
-def _profile(mesh, r_max=5.0):
+def _mouth_r_max(rec):
+    """A radius past the mouth's top and short of every other surface of the post (its walls are >= 2 mm): the flare
+    the bend rule asks for over the measured turn and the builder's 2 deg margin, plus 1 mm."""
+    return CABLE_HOLE_D / 2 + MIN_TREAD_R_MM * (1 - math.cos(math.radians(_max_exit_turn_deg(rec) + 2.0))) + 1.0
+
+
+def _profile(mesh, r_max):
     """(z, radius) of the post's cable hole read off the mesh: the vertices within ``r_max`` of its axis (the part
     frame's z axis), one radius per level (asserted: the same at every vertex of a level, a surface of revolution)."""
     v = mesh.vertices
@@ -90,7 +114,7 @@ def _circumradius(p, q, r):
     return math.inf if area2 < 1e-12 else a * b * c / (2 * area2)
 
 
-@pytest.mark.parametrize("name", sorted(PATIENTS))
+@pytest.mark.parametrize("name", sorted(DESIGNS))
 def test_the_cable_leaves_the_post_tangent_to_a_mouth_of_the_makers_radius(records, posts, name):
     """The post's mouth, measured on its STL: a surface of revolution about the hole, tangent to the hole's wall
     where it starts, every bend of its profile (circle through three neighbouring vertices) at least the cable
@@ -98,7 +122,7 @@ def test_the_cable_leaves_the_post_tangent_to_a_mouth_of_the_makers_radius(recor
     (29 x 29 poses, either ring): at every pose the cable leaves tangent to the radiused surface, over no edge."""
     mesh, rec = posts[name], records[name]
     top = mesh.vertices[:, 2].max()
-    prof = _profile(mesh)
+    prof = _profile(mesh, _mouth_r_max(rec))
     prof = prof[prof[:, 0] <= top + 1e-6]
     throat = prof[0, 1]
     assert throat == pytest.approx(hw.CABLE_HOLE_D / 2, abs=0.02)
@@ -119,21 +143,21 @@ def test_the_cable_leaves_the_post_tangent_to_a_mouth_of_the_makers_radius(recor
     bends = [_circumradius(pts[k], pts[k + s], pts[k + 2 * s]) for k in range(len(pts) - 2 * s)]
     assert min(bends) >= 0.98 * MIN_TREAD_R_MM, min(bends)
     turn = _max_exit_turn_deg(rec)
-    assert 20.0 < turn < 40.0  # the cable really turns (else the test shows nothing)
+    assert 20.0 < turn < 50.0  # the cable really turns (else the test shows nothing)
     assert slopes[-1] >= turn, (slopes[-1], turn)  # the steepest exit still leaves on the torus, below the top edge
     # the flare the bend rule asks for over that turn is in the mouth (not only a radius: the depth too)
     need = MIN_TREAD_R_MM * (1 - math.cos(math.radians(turn)))
     assert pts[-1, 0] - throat >= need - 1e-2
 
 
-@pytest.mark.parametrize("name", sorted(PATIENTS))
-def test_the_post_keeps_its_walls_round_the_mouth(posts, name):
+@pytest.mark.parametrize("name", sorted(DESIGNS))
+def test_the_post_keeps_its_walls_round_the_mouth(records, posts, name):
     """The wall between the mouth and the counterbores, and to the post's side, on horizontal sections of the
     STL through the mouth (the section's segments within the mouth's top radius against every other segment);
     and the build's wall check over every face."""
     mesh = posts[name]
     top = mesh.vertices[:, 2].max()
-    prof = _profile(mesh)
+    prof = _profile(mesh, _mouth_r_max(records[name]))
     r_top = prof[prof[:, 0] <= top + 1e-6][-1, 1]
     worst = math.inf
     for dz in (0.05, 1.0, 3.0, 6.0):
@@ -146,26 +170,44 @@ def test_the_post_keeps_its_walls_round_the_mouth(posts, name):
     assert M.min_wall_mm(mesh, samples=len(mesh.faces)) >= WALL_MM - 1e-3
 
 
-def test_a_turn_past_the_posts_bound_keeps_the_walls_and_is_said(records):
-    """A design whose cables lean further than the posts are sized for (a reconfigurable size's 132.5 / 180 mm
-    rings: the largest turn, by modern_robotics, past 35 deg) keeps the mouth at the bound: the walls stay >= 2 mm
-    on the mesh, the part builds, and its description names how far the cable passes the mouth (an open limitation,
-    not a refused design); the default's post says nothing of it."""
-    from designtool.design import DesignOptions
+def _tangential_half_width(mesh):
+    """Half the post's extent along the ring (the part frame's y: the cable hole on the z axis, the bolts either
+    side along the ring's chord), from the STL's vertices."""
+    return float(np.abs(mesh.vertices[:, 1]).max())
 
-    row = (30.0, -145.0, 85.0, -90.0)
-    rec = record_of(build_design(PatientSpec(height_mm=1560.0), DesignOptions(
-        robot_platform_radius_mm=132.5, robot_base_radius_mm=180.0, anchor_angles_deg=(row, row))))
+
+def _bolt_offset_mm(rec):
+    """The bolts' distance from the cable hole along the ring: the chord of the fewest ring hole steps (5 deg on
+    these rings, synthesis.RING_HOLE_STEP_DEG) that keep 2 mm from an M4 counterbore to a mouth of top diameter ``d``
+    (the bend rule's flare over the turn measured here plus the builder's 2 deg margin), computed here."""
     turn = _max_exit_turn_deg(rec)
-    assert turn > PC.POST_TURN_BOUND_DEG + 1.0, turn  # else this case shows nothing
-    post = P.anchor_post(rec)
-    assert post.violations == ()
-    mesh = _stl_mesh(post.solid)
-    assert M.min_wall_mm(mesh, samples=len(mesh.faces)) >= WALL_MM - 1e-3
-    said = post.description.split("the cable turns up to ")[1]
-    assert abs(float(said.split(" deg")[0]) - turn) < 1.0  # the 21 x 21 builder's grid against this 29 x 29 one
-    assert "past the fairlead mouth's 35 deg" in said
-    assert "turns up to" not in P.anchor_post(records["default"]).description
+    d = CABLE_HOLE_D + 2.0 * MIN_TREAD_R_MM * (1 - math.cos(math.radians(turn + 2.0)))
+    r = rec.radii.robot_platform
+    n = next(n for n in range(1, 9) if 2 * r * math.sin(math.radians(5.0 * n) / 2) >= M4_COUNTERBORE_D / 2 + d / 2 + WALL_MM)
+    return r * math.sin(math.radians(5.0 * n)), n
+
+
+def test_the_post_is_sized_for_the_design_s_own_turn(records, posts):
+    """The posts are sized per design (issue 27's open limitation, issue 30's lever): a design whose cables lean past
+    the old 35 deg bound (a reconfigurable size's 132.5 / 180 mm rings, the largest turn by modern_robotics) gets a
+    mouth that serves it -- the tangency and the walls are measured by the two tests above on its STL -- and its bolts
+    two hole steps out, where a 35 deg mouth left the cable over the rim; a 30 deg turn on a 115 mm ring keeps a
+    one-step post where a 35 deg mouth needs two. Measured on the STL: the post's extent along the ring is the bolt
+    offset computed here from the turn plus a bolt's boss; nothing says the cable leaves over a rim."""
+    wide, narrow = records["wide_1560"], records["default_r115"]
+    assert _max_exit_turn_deg(wide) > 35.0 + 1.0  # else this case shows nothing
+    assert _max_exit_turn_deg(narrow) < 33.0
+    # a 35 deg mouth (the bound the posts were sized for) needs two steps on the 115 mm ring
+    d35 = CABLE_HOLE_D + 2.0 * MIN_TREAD_R_MM * (1 - math.cos(math.radians(35.0)))
+    assert 2 * 115.0 * math.sin(math.radians(5.0) / 2) < M4_COUNTERBORE_D / 2 + d35 / 2 + WALL_MM
+    boss_r = M4_COUNTERBORE_D / 2 + 3.5  # a bolt's boss: the counterbore and the post's 3.5 mm wall (docs/parts.md)
+    for name, steps in (("wide_1560", 2), ("default_r115", 1)):
+        off, n = _bolt_offset_mm(records[name])
+        assert n == steps, (name, n)
+        assert _tangential_half_width(posts[name]) == pytest.approx(off + boss_r, abs=0.05), name
+        post = P.anchor_post(records[name])
+        assert post.violations == ()
+        assert "turns up to" not in post.description and "past the fairlead mouth" not in post.description
 
 
 def test_the_screen_sees_the_same_post(records):

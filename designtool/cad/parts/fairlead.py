@@ -3,11 +3,12 @@ eyelet (issue 27; docs/actuation.md section 4, docs/parts.md "Anchor post"). The
 rule (``mechanism.drives.fairlead``: tread radius ``D / 2 = critical x d / 2``, Loos & Co.) revolved about the
 hole: a torus tangent to the hole's wall, swept through the largest turn the cable makes over the ROM (every
 cable, both configurations, the posts being one part) and a margin, so that the cable leaves it tangent to the
-radiused surface at every pose, never over an edge."""
+radiused surface at every pose, never over an edge. The post is sized per design from this mouth (its boss and its
+bolts' steps: ``common.post_mouth_d``, ``post_steps``): a small turn keeps a narrow post, a large one gets the mouth
+that serves it with the 2 mm wall kept (docs/parts.md "Anchor post")."""
 from __future__ import annotations
 
 import dataclasses
-import functools
 import math
 
 import manifold3d as m3
@@ -18,10 +19,12 @@ from .. import hardware as hw
 from ...core import chain
 from ...mechanism import cables as _cables
 from ...mechanism import drives, synthesis
-from .common import CONFIGS, POST_TURN_BOUND_DEG, REF_CABLE, cable_ends, per_record, post_angles, post_mouth_d  # noqa: F401
+from .common import CONFIGS, REF_CABLE, cable_ends, per_record, post_angles
 
 FAIRLEAD_GRID_N = 21  # ROM grid (n x n poses) over which the cable's exit directions are taken
 FAIRLEAD_MARGIN_DEG = 2.0  # the mouth sweeps this much past the largest exit turn on that grid (a pose between nodes)
+MAX_SWEEP_DEG = 90.0  # a quarter torus: past it the tread would turn down again (a cable turning further leaves over
+# the rim, ``Mouth.over_rim_deg``; no design of the optimiser's space comes near: 60 deg at most measured)
 ARC_STEP_DEG = 1.0  # the mouth's profile: a vertex every degree of the torus (0.29 mm facets at the 16.7 mm tread)
 MOUTH_SEGMENTS = 64  # circular segments of the revolved mouth and hole
 
@@ -104,17 +107,9 @@ def post_mouth(rec):
     cable = _mouth_cable(rec)
     f = drives.fairlead(cable)
     turn = exit_turn_deg(rec)
-    # the sweep stops at the bound the posts are sized for (their walls stay >= 2 mm): a cable turning further
-    # leaves over the mouth's rim by ``Mouth.over_rim_deg`` (reported, an open limitation: docs/parts.md)
-    return Mouth(cable.name, f.tread_r_mm, turn, min(turn + FAIRLEAD_MARGIN_DEG, POST_TURN_BOUND_DEG))
-
-
-@functools.lru_cache(maxsize=None)
-def bound_mouth():
-    """The mouth the posts' bolt spacing is sized for (``common.post_steps``, ``common.post_mouth_d``): REF_CABLE's
-    bend rule swept through POST_TURN_BOUND_DEG."""
-    f = drives.fairlead(_cables.load_cables()[REF_CABLE])
-    return Mouth(REF_CABLE, f.tread_r_mm, POST_TURN_BOUND_DEG, POST_TURN_BOUND_DEG)
+    # the post is sized for this mouth (common.post_mouth_d: its boss and bolt steps keep 2 mm of wall), so the sweep
+    # follows the design's own turn; only past a quarter torus would the cable leave over the rim (``over_rim_deg``)
+    return Mouth(cable.name, f.tread_r_mm, turn, min(turn + FAIRLEAD_MARGIN_DEG, MAX_SWEEP_DEG))
 
 
 def cavity(mouth, xy, top_z):

@@ -10,7 +10,7 @@ import numpy as np
 from .. import geometry as g
 from .. import hardware as hw
 from .. import joints as J
-from .common import (CONFIGS, DOWN, POST_BOSS_R, PartSpec, bridge_bolt_angles, bridge_height, bridge_width, cut_all, engraving_marks, platform_ring_t, post_angles, table_clamp_mm, post_footprint, stack, tick_mark, translation)
+from .common import (CONFIGS, DOWN, POST_BOSS_R, PartSpec, bridge_bolt_angles, bridge_height, bridge_width, cut_all, engraving_marks, platform_ring_t, post_angles, table_clamp_mm, post_footprint, post_hole_boss_r, stack, tick_mark, translation)
 from .ring import (bridge_half_length)
 
 BRIDGE_SLOT_HALF = hw.SLIDER_TRAVEL_MM + hw.SLIDER_BOLT_GAP / 2
@@ -168,12 +168,13 @@ def _slider_room_y(rec, w):
     piv = np.asarray(rec.pivot_platform[:2], float)
     (sx, _), _ = slider_setting_mm(rec)
     o = np.array([piv[0] + sx, piv[1]])
-    r = rec.radii.robot_platform
     feet = []
     for c in CONFIGS:
         for ang in post_angles(rec, c, "platform"):
-            _, b1, b2 = post_footprint(r, ang)
+            h, b1, b2 = post_footprint(rec, ang)
             feet.append(g.stadium_2d(piv + b1 - o, piv + b2 - o, POST_BOSS_R + 1.0))
+            if post_hole_boss_r(rec) > POST_BOSS_R:  # a mouth wider than the bolts' bosses (a large turn)
+                feet.append(g.stadium_2d(piv + h - o, piv + h - o, post_hole_boss_r(rec) + 1.0))
     near = m3.CrossSection.batch_boolean(feet, m3.OpType.Add) ^ m3.CrossSection.square([w, 2000.0]).translate([-w / 2, -1000.0])
     if near.is_empty():
         return math.inf
@@ -238,30 +239,31 @@ def _post_notches(rec, origin_xy, stretch_x=0.0, name="post notch", plate_len=No
     ``origin_xy`` (shank frame): a stadium from each post point (bolts and cable hole, at both ends
     of the plate's travel ``stretch_x``) straight out through the nearest side edge, and through a
     plate end when it comes near it (no slivers)."""
-    r = rec.radii.robot_platform
     piv = rec.pivot_platform[:2]
     rr = POST_BOSS_R + 2.0
+    rr_hole = post_hole_boss_r(rec) + 2.0  # about the cable hole: the mouth's boss when it is the wider (a large turn)
     out = []
     angs = {c: post_angles(rec, c, "platform") for c in CONFIGS}
     for i, a in enumerate(rec.anchors):
-        pts = [np.asarray(p) + piv - origin_xy for c in CONFIGS for p in post_footprint(r, angs[c][i])]
+        pts = [(np.asarray(p) + piv - origin_xy, rr_hole if j == 0 else rr) for c in CONFIGS
+               for j, p in enumerate(post_footprint(rec, angs[c][i]))]
         shifts = (0.0,) if stretch_x == 0 else (-stretch_x, -stretch_x / 2, 0.0, stretch_x / 2, stretch_x)
         k = 0
         for c in CONFIGS:  # the post's whole foot (the hull of its bolt bosses), where the chord runs steep
-            _, b1, b2 = (np.asarray(p) + piv - origin_xy for p in post_footprint(r, angs[c][i]))
+            _, b1, b2 = (np.asarray(p) + piv - origin_xy for p in post_footprint(rec, angs[c][i]))
             for dx in shifts:
                 k += 1
                 out.append(g.Cut(f"{name} {a.cable}.{k}", (float(b1[0] + dx), float(b1[1])), (float(b2[0] + dx), float(b2[1])), rr))
-        for p in pts:
+        for p, rr_p in pts:
             for dx in shifts:
                 x, y = float(p[0] + dx), float(p[1])
-                edge = math.copysign(rec.foot.foot_width_mm / 2 + 10.0 + rr + 12.0, y)
+                edge = math.copysign(rec.foot.foot_width_mm / 2 + 10.0 + rr_p + 12.0, y)
                 k += 1
-                out.append(g.Cut(f"{name} {a.cable}.{k}", (x, y), (x, edge), rr))
-                if plate_len is not None and x - rr < 3 * hw.MIN_WALL_MM:
-                    out.append(g.Cut(f"{name} {a.cable}.{k} end", (x, y), (-rr - 1.0, y), rr))
-                if plate_len is not None and x + rr > plate_len - 3 * hw.MIN_WALL_MM:
-                    out.append(g.Cut(f"{name} {a.cable}.{k} end", (x, y), (plate_len + rr + 1.0, y), rr))
+                out.append(g.Cut(f"{name} {a.cable}.{k}", (x, y), (x, edge), rr_p))
+                if plate_len is not None and x - rr_p < 3 * hw.MIN_WALL_MM:
+                    out.append(g.Cut(f"{name} {a.cable}.{k} end", (x, y), (-rr_p - 1.0, y), rr_p))
+                if plate_len is not None and x + rr_p > plate_len - 3 * hw.MIN_WALL_MM:
+                    out.append(g.Cut(f"{name} {a.cable}.{k} end", (x, y), (plate_len + rr_p + 1.0, y), rr_p))
     return out
 
 

@@ -346,9 +346,8 @@ def arcs(rec, config):
     ring configuration (angles about the platform pivot): each spans the gap between two posts that holds a module
     of the layout, its ends hung on the two posts' bolts that face the gap (under the ring, where their nuts were),
     its marker eyelet in the middle."""
-    r = rec.radii.robot_platform
     posts = sorted(((a % 360.0), x.cable) for a, x in zip(post_angles(rec, config, "platform"), rec.anchors))
-    step_d = abs(((polar_angle(post_footprint(r, 0.0)[2]) + 180) % 360) - 180)
+    step_d = abs(((polar_angle(post_footprint(rec, 0.0)[2]) + 180) % 360) - 180)
     out = []
     for k, m in enumerate(meter_layout(rec).angles_deg):
         m = m % 360.0
@@ -379,8 +378,7 @@ def _arc_points(rec, config, a1, a2):
 def _legs(rec, config, a1, a2):
     """((bolt, leg end on the arc's centre radius), ...) of an arc's two legs: each leans toward its post's cable
     hole (half the bolt step), under the post's own keep-out, away from the gap a split may cut in."""
-    r = rec.radii.robot_platform
-    d = abs(((polar_angle(post_footprint(r, 0.0)[2]) + 180) % 360) - 180)
+    d = abs(((polar_angle(post_footprint(rec, 0.0)[2]) + 180) % 360) - 180)
     rm = arc_radius(rec, config)
     p1, p2 = _arc_points(rec, config, a1, a2)
     return ((p1, g.polar((0, 0), rm, a1 - d / 2)), (p2, g.polar((0, 0), rm, a2 + d / 2)))

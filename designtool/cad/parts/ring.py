@@ -12,7 +12,7 @@ from .. import geometry as g
 from .. import hardware as hw
 from .. import joints as J
 from . import fairlead as FL
-from .common import (post_clamp_mm, post_mouth_boss_r, CONFIGS, DOWN, POST_BOSS_R, PartSpec, RING_JOINT, SPLICE_KEEP_MM, SPLICE_NUT_KEEP_MM, bridge_bolt_angles, bridge_bolts, engraving_marks, plate_solid, platform_ring_t, post_angles, post_footprint, post_steps, EYELET_BOSS_R, EYELET_HOLE_D, eyelet_footprint, ring_anchor_cuts, ring_step_deg, stack, tick_mark, translation)
+from .common import (post_clamp_mm, post_mouth_boss_r, CONFIGS, DOWN, POST_BOSS_R, PartSpec, RING_JOINT, SPLICE_KEEP_MM, SPLICE_NUT_KEEP_MM, bridge_bolt_angles, bridge_bolts, engraving_marks, plate_solid, platform_ring_t, post_angles, post_footprint, post_mouth_d, post_steps, EYELET_BOSS_R, EYELET_HOLE_D, eyelet_footprint, ring_anchor_cuts, ring_step_deg, stack, tick_mark, translation)
 
 def platform_ring(rec):
     """Patient-specific platform ring on the robot platform radius, centred on the platform pivot:
@@ -40,9 +40,9 @@ def platform_ring_keepouts(rec, config):
     under = hw.M4.washer_d2 / 2
     out = []
     for a, ang in zip(rec.anchors, post_angles(rec, config, "platform")):
-        c, b1, b2 = post_footprint(r, ang)
+        c, b1, b2 = post_footprint(rec, ang)
         out.append(g.Cut(f"cable {a.cable} anchor post", tuple(b1), tuple(b2), POST_BOSS_R, SPLICE_NUT_KEEP_MM))
-        out.append(g.Cut(f"cable {a.cable} anchor post mouth", tuple(c), tuple(c), post_mouth_boss_r(), SPLICE_NUT_KEEP_MM))
+        out.append(g.Cut(f"cable {a.cable} anchor post mouth", tuple(c), tuple(c), post_mouth_boss_r(rec), SPLICE_NUT_KEEP_MM))
         out += [g.Cut(f"cable {a.cable} post bolt {i + 1} nut", tuple(b), tuple(b), under, SPLICE_KEEP_MM) for i, b in enumerate((b1, b2))]
     r_in = r - hw.RING_HALF_WIDTH - 6.0
     end = bridge_half_length(r)
@@ -74,7 +74,7 @@ def _reconfigurable_ring(rec, name, r, z, ring):
     r_in, r_out = r - half, r + half
     step = ring_step_deg(r)
     n_pos = int(round(360.0 / step))
-    ps = post_steps(r, step) if ring == "platform" else post_steps(r, step, EYELET_HOLE_D)
+    ps = post_steps(r, step, post_mouth_d(rec) if ring == "platform" else EYELET_HOLE_D)
     used = {}
     for a, ang in zip(rec.anchors, post_angles(rec, "reconfigurable", ring)):
         k = int(round(ang / step)) % n_pos
@@ -144,15 +144,16 @@ def anchor_post(rec):
     """Anchor post (print 4): stands on the platform ring, two counterbored M4 bolts the fewest hole steps
     either side of its cable hole that keep 2 mm to its mouth (no turn about a single bolt); the cable runs
     up its vertical hole and leaves it at the design's anchor point on the sole plane through the radiused
-    mouth of the cable maker's bend rule (:mod:`.fairlead`). The same post serves both rings (the fixed ring
+    mouth of the cable maker's bend rule (:mod:`.fairlead`), swept through the design's own largest turn: the
+    post's boss and bolt steps are sized for that mouth. The same post serves both rings (the fixed ring
     drills the same three holes)."""
     r = rec.radii.robot_platform
     s = stack(rec)
-    c, b1, b2 = post_footprint(r, 0.0)
+    c, b1, b2 = post_footprint(rec, 0.0)
     h = s.post_h
-    bosses = [m3.CrossSection.circle(POST_BOSS_R, 32).translate(list(p)) for p in (b1, b2)]
-    solid = g.prism(m3.CrossSection.batch_hull(bosses + [m3.CrossSection.circle(post_mouth_boss_r(), 64).translate(list(c))]), h)
     mouth = FL.post_mouth(rec)
+    bosses = [m3.CrossSection.circle(POST_BOSS_R, 32).translate(list(p)) for p in (b1, b2)]
+    solid = g.prism(m3.CrossSection.batch_hull(bosses + [m3.CrossSection.circle(post_mouth_boss_r(rec), 64).translate(list(c))]), h)
     solid = solid - FL.cavity(mouth, c, h)
     solid = solid - m3.Manifold.batch_boolean([g.cylinder(hw.M4.clearance_d / 2, h + 2, b, -1.0) for b in (b1, b2)], m3.OpType.Add)
     clamp = post_clamp_mm(rec)
@@ -164,10 +165,13 @@ def anchor_post(rec):
         viol.append(f"anchor_post: the cable's fairlead mouth ({mouth.cable}, tread radius {mouth.tread_r_mm:.1f} mm over "
                     f"{mouth.sweep_deg:.1f} deg, top radius {mouth.top_r_mm:.2f} mm) and a counterbore leave {wall:.2f} mm "
                     f"(min {hw.MIN_WALL_MM} mm)")
-    out_wall = post_mouth_boss_r() - mouth.top_r_mm
+    out_wall = post_mouth_boss_r(rec) - mouth.top_r_mm
     if out_wall < hw.MIN_WALL_MM:
         viol.append(f"anchor_post: the cable's fairlead mouth (top radius {mouth.top_r_mm:.2f} mm) leaves {out_wall:.2f} mm to "
                     f"the post's side (min {hw.MIN_WALL_MM} mm)")
+    if mouth.length_mm > h - hw.MIN_WALL_MM:
+        viol.append(f"anchor_post: the cable's fairlead mouth is {mouth.length_mm:.1f} mm deep over {mouth.sweep_deg:.1f} deg, "
+                    f"the post {h:.1f} mm tall (its throat needs {hw.MIN_WALL_MM} mm under it)")
     placements = {}
     for config in CONFIGS:
         ring_p = rec.pivot_platform
@@ -177,7 +181,7 @@ def anchor_post(rec):
     joints = []
     for config, ring in (("fixed", "platform_ring"), ("reconfigurable", "reconfigurable_platform_ring")):
         for a, ang in zip(rec.anchors, post_angles(rec, config, "platform")):
-            _, b1, b2 = post_footprint(r, ang)
+            _, b1, b2 = post_footprint(rec, ang)
             for i, b in enumerate((b1, b2)):
                 xy = np.asarray(rec.pivot_platform[:2]) + b
                 joints.append(J.joint("anchor posts to the platform ring", f"cable {a.cable} post bolt {i + 1}", "M4", "socket",
@@ -185,7 +189,7 @@ def anchor_post(rec):
                                       washer_head=False, config=config, step=3,
                                       how="heads in the post counterbores, washer and nut under the ring"))
     what = "anchor post: puts the cable exit at the design's anchor point, two M4 bolts (print 4)"
-    if mouth.over_rim_deg > 0.0:  # the mouth stops at the posts' bound: said where the technician reads the part
+    if mouth.over_rim_deg > 0.0:  # past a quarter torus (fairlead.MAX_SWEEP_DEG): said where the technician reads the part
         what += (f"; the cable turns up to {mouth.turn_deg:.1f} deg, {mouth.over_rim_deg:.1f} deg past the fairlead mouth's "
                  f"{mouth.sweep_deg:g} deg (over its rim at the widest poses: an open limitation, docs/parts.md)")
     return PartSpec("anchor_post", what,
