@@ -54,8 +54,8 @@ def test_the_orientation_switch_changes_the_allowable(rec):
 def test_a_smaller_post_fails_at_the_interlayer_allowable(rec, monkeypatch):
     loads = S.Loads.for_record(rec)
     assert S.anchor_post(rec, PR, loads).safety_factor >= S.MIN_SAFETY_FACTOR  # the default post holds (3.5 mm wall)
-    fp = P.post_footprint  # the bolts one hole step out (the post before its fairlead mouth stepped them out)
-    monkeypatch.setattr(P, "post_footprint", lambda r, a: fp(r, a, hw.CABLE_HOLE_D))
+    # the bolts one hole step out (the post before its fairlead mouth stepped them out)
+    monkeypatch.setattr(P, "post_footprint", lambda rec, a: P.footprint(rec.radii.robot_platform, a, hw.CABLE_HOLE_D))
     monkeypatch.setattr(P, "POST_BOSS_R", P.POST_BOSS_R - 2.0)  # 1.5 mm wall round the counterbores
     thin = S.anchor_post(rec, PR, loads)
     assert thin.layers == "interlayer" and thin.safety_factor < S.MIN_SAFETY_FACTOR

@@ -36,11 +36,11 @@ def test_twisted_design_keeps_equal_neutral_lengths_and_its_id_names_the_twist(t
 
 
 def test_ring_holes_sit_where_the_twisted_cables_run(twisted):
-    from designtool.cad.parts import common
+    from designtool.cad.parts import ring as ring_parts
 
     rec = record_of(twisted)
     for ring, angles, r in (("platform", PLAT, rec.radii.robot_platform), ("base", BASE, rec.radii.robot_base)):
-        cuts = {c.name: c for c in common.ring_anchor_cuts(rec, r, "fixed", ring)}
+        cuts = {c.name: c for c in ring_parts.ring_anchor_cuts(rec, r, "fixed", ring)}
         for k, a in enumerate(angles, 1):
             c = cuts[f"cable {k} hole"]
             assert np.allclose(c.p0, (r * np.cos(np.radians(a)), r * np.sin(np.radians(a))), atol=1e-9)

@@ -125,6 +125,7 @@ def parts_screen(design):
     from ..cad import geometry
     from ..cad.cable_screen import cable_screen
     from ..cad.parts import common as pc
+    from ..cad.parts import fairlead as fl
 
     with geometry.no_solids():  # the builders' and the meter's layouts without solids (cad.parts.common.per_record)
         try:
@@ -133,9 +134,9 @@ def parts_screen(design):
         except ValueError:
             return ((0, ""),)
         out = set()
-        boss = (pc.post_hole_boss_r(rec), pc.POST_BOSS_R, pc.POST_BOSS_R)  # about the cable hole (its mouth), the bolts
+        boss = (fl.post_hole_boss_r(rec), pc.POST_BOSS_R, pc.POST_BOSS_R)  # about the cable hole (its mouth), the bolts
         for a in rec.anchors:  # an anchor post's bosses clear the one-piece bridge across the ring at 0 / 180 deg
-            pts = pc.post_footprint(rec, a.platform_angle_about_pivot_deg)  # (the assembly's no_overlap check)
+            pts = fl.post_footprint(rec, a.platform_angle_about_pivot_deg)  # (the assembly's no_overlap check)
             if min(abs(float(q[1])) - b for q, b in zip(pts, boss)) < pc.bridge_width(rec) / 2 + 0.5:
                 out.add((a.cable, "platform"))
         # the cables clear the Turmell-Meter's base (under the base ring: the base hole is blamed)

@@ -19,9 +19,10 @@ them. See docs/parts.md.
 from .common import (CONFIGS, DOWN, Engraving, FLIP_X, POST_BOSS_R, POST_CLAMP_MM, POST_WALL_MM, PartSpec,
     REF_PLATFORM_R_MM, RING_JOINT, SPLICE_BAR_END_R, SPLICE_KEEP_MM, SPLICE_NUT_KEEP_MM, Stack, UP,
     bridge_bolt_angles, bridge_bolts, bridge_height, bridge_width, chord, cut_all, engraving_marks, gap_positions,
-    nearest_position, plate_solid, platform_ring_t, polar_angle, post_angles, footprint, post_footprint, post_hole_boss_r, post_mouth_boss_r, post_steps, post_mouth_d, EYELET_BOSS_R, EYELET_HOLE_D, EYELET_WALL_MM, eyelet_footprint,
-    ring_anchor_cuts, ring_radius, ring_step_deg, stack, tick_mark, translation)  # noqa: F401
-from .ring import (EYELET_CLAMP_MM, RECONF_SPLICE_R_MM, anchor_post, base_eyelet, base_ring_keepouts,
+    nearest_position, plate_solid, platform_ring_t, polar_angle, post_angles, footprint, post_steps, EYELET_BOSS_R, EYELET_HOLE_D, EYELET_WALL_MM, eyelet_footprint,
+    ring_radius, ring_step_deg, stack, tick_mark, translation)  # noqa: F401
+from .fairlead import post_footprint, post_hole_boss_r, post_mouth_boss_r, post_mouth_d  # noqa: F401
+from .ring import (EYELET_CLAMP_MM, ring_anchor_cuts, RECONF_SPLICE_R_MM, anchor_post, base_eyelet, base_ring_keepouts,
     bridge_half_length, platform_ring, platform_ring_keepouts, reconfigurable_base_ring,
     reconfigurable_platform_ring)  # noqa: F401
 from .foot import (BRIDGE_SLOT_HALF, SLIDER_W, SOLE_BOLT_UNDER_R, SOLE_CB_D, SoleGeometry, bridge_span_mm,

@@ -222,31 +222,10 @@ REF_CABLE = "steel-7x7-3/64"  # the cable an anchor post's mouth is sized for wh
 # actuation): the default choice (cables.csv), and the largest tread radius of the 3/64 in rows (parts.fairlead)
 
 
-def post_mouth_d(rec):
-    """Diameter at the top of the design's anchor-post mouth (``fairlead.post_mouth``: the cable's bend rule swept
-    through the design's largest exit turn plus the margin, ``drives.flare``): what the post's boss and its bolts'
-    steps are sized for (8.16 mm for the default patient's 30.3 deg; 9.03 mm at 35 deg)."""
-    from . import fairlead
-
-    return 2.0 * fairlead.post_mouth(rec).top_r_mm
-
-
-def post_mouth_boss_r(rec):
-    """Radius of the post's boss about its cable hole: the design's mouth (:func:`post_mouth_d`), 2 mm of wall and a
-    half millimetre for the facets (the post's plan: the hull of it and the bolts' bosses)."""
-    return post_mouth_d(rec) / 2 + hw.MIN_WALL_MM + 0.5
-
-
-def post_hole_boss_r(rec):
-    """The post's plan about its cable hole, for the keep-outs of the parts round it (sole plates' notches, the
-    bridge, the slider): the larger of the mouth's boss and a bolt's boss."""
-    return max(POST_BOSS_R, post_mouth_boss_r(rec))
-
-
 def post_steps(r, step, hole_d):
     """Hole steps from a post's (or eyelet's) cable hole to each of its two bolts: the fewest that
     keep the walls (part: counterbore to its widest hole about the cable, ``hole_d``: the anchor post's
-    mouth, :func:`post_mouth_d`, or the eyelet's Bowden socket; ring: M4 hole to M4 hole)."""
+    mouth, ``fairlead.post_mouth_d``, or the eyelet's Bowden socket; ring: M4 hole to M4 hole)."""
     need = max(hw.M4.counterbore_d / 2 + hole_d / 2, hw.M4.clearance_d) + hw.MIN_WALL_MM
     for n in range(1, 9):
         if chord(r, n * step) >= need:
@@ -281,12 +260,6 @@ def footprint(r, a_deg, hole_d):
     return g.polar((0, 0), r, a_deg), g.polar((0, 0), r, a_deg - d), g.polar((0, 0), r, a_deg + d)
 
 
-def post_footprint(rec, a_deg):
-    """:func:`footprint` of the design's anchor post at angle a on its platform ring: its bolts the fewest hole steps
-    out that keep 2 mm to the design's own mouth (:func:`post_mouth_d`)."""
-    return footprint(rec.radii.robot_platform, a_deg, post_mouth_d(rec))
-
-
 EYELET_WALL_MM = hw.MIN_WALL_MM + 0.5  # wall round a base eyelet's counterbores: it carries the Bowden housing's thrust into the
 # ring (compression, not the post's bending), so the printable minimum and a half millimetre for the facets; kept slim so
 # that a meter mount's M8 washer clears an eyelet stepped out to 2 hole steps (at 1280 mm: 0.7 mm)
@@ -295,7 +268,7 @@ EYELET_HOLE_D = hw.BOWDEN_HOLE_D  # a base eyelet's widest hole about the cable:
 
 
 def eyelet_footprint(r, a_deg):
-    """Cable hole and the two bolt centres of a base eyelet (:func:`post_footprint` keeping the wall from its
+    """Cable hole and the two bolt centres of a base eyelet (:func:`footprint` keeping the wall from its
     counterbores to its Bowden socket, :data:`EYELET_HOLE_D`: 2 hole steps below about 1390 mm of stature)."""
     return footprint(r, a_deg, EYELET_HOLE_D)
 
@@ -308,17 +281,6 @@ def bridge_bolt_angles(r):
 def bridge_width(rec):
     """Bridge width (the beam of cad/strength.py)."""
     return hw.BRIDGE_W
-
-
-def ring_anchor_cuts(rec, r, config, ring):
-    """Ring holes under the posts (cable hole keeps 2 walls to any cut or splice bolt)."""
-    cuts = []
-    for a, ang in zip(rec.anchors, post_angles(rec, config, ring)):
-        c, b1, b2 = footprint(r, ang, post_mouth_d(rec))
-        cuts.append(g.hole(f"cable {a.cable} hole", c, hw.CABLE_HOLE_D if config == "fixed" else hw.M4.clearance_d,
-                           keep_mm=2 * hw.MIN_WALL_MM))
-        cuts += [g.hole(f"cable {a.cable} post bolt {i + 1}", b, hw.M4.clearance_d) for i, b in enumerate((b1, b2))]
-    return cuts
 
 
 def bridge_bolts(r):

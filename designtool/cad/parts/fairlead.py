@@ -19,7 +19,7 @@ from .. import hardware as hw
 from ...core import chain
 from ...mechanism import cables as _cables
 from ...mechanism import drives, synthesis
-from .common import CONFIGS, REF_CABLE, cable_ends, per_record, post_angles
+from .common import CONFIGS, POST_BOSS_R, REF_CABLE, cable_ends, footprint, per_record, post_angles
 
 FAIRLEAD_GRID_N = 21  # ROM grid (n x n poses) over which the cable's exit directions are taken
 FAIRLEAD_MARGIN_DEG = 2.0  # the mouth sweeps this much past the largest exit turn on that grid (a pose between nodes)
@@ -122,3 +122,29 @@ def cavity(mouth, xy, top_z):
     pts = [(0.0, -1.0)] + [(r, z) for r, z in prof] + [(r_top, top_z + 1.0), (0.0, top_z + 1.0)]
     cs = m3.CrossSection([pts])
     return m3.Manifold.revolve(cs, MOUTH_SEGMENTS).translate([float(xy[0]), float(xy[1]), 0.0])
+
+
+# -- the post sized for its design's mouth (docs/parts.md "Anchor post") -------------------------------------------
+def post_mouth_d(rec):
+    """Diameter at the top of the design's anchor-post mouth (:func:`post_mouth`: the cable's bend rule swept
+    through the design's largest exit turn plus the margin, ``drives.flare``): what the post's boss and its bolts'
+    steps are sized for (8.16 mm for the default patient's 30.3 deg; 9.03 mm at 35 deg)."""
+    return 2.0 * post_mouth(rec).top_r_mm
+
+
+def post_mouth_boss_r(rec):
+    """Radius of the post's boss about its cable hole: the design's mouth (:func:`post_mouth_d`), 2 mm of wall and a
+    half millimetre for the facets (the post's plan: the hull of it and the bolts' bosses)."""
+    return post_mouth_d(rec) / 2 + hw.MIN_WALL_MM + 0.5
+
+
+def post_hole_boss_r(rec):
+    """The post's plan about its cable hole, for the keep-outs of the parts round it (sole plates' notches, the
+    bridge, the slider): the larger of the mouth's boss and a bolt's boss."""
+    return max(POST_BOSS_R, post_mouth_boss_r(rec))
+
+
+def post_footprint(rec, a_deg):
+    """:func:`footprint` of the design's anchor post at angle a on its platform ring: its bolts the fewest hole steps
+    out that keep 2 mm to the design's own mouth (:func:`post_mouth_d`)."""
+    return footprint(rec.radii.robot_platform, a_deg, post_mouth_d(rec))

@@ -10,7 +10,8 @@ import numpy as np
 from .. import geometry as g
 from .. import hardware as hw
 from .. import joints as J
-from .common import (CONFIGS, DOWN, POST_BOSS_R, PartSpec, bridge_bolt_angles, bridge_height, bridge_width, cut_all, engraving_marks, platform_ring_t, post_angles, table_clamp_mm, post_footprint, post_hole_boss_r, stack, tick_mark, translation)
+from .fairlead import post_footprint, post_hole_boss_r
+from .common import (CONFIGS, DOWN, POST_BOSS_R, PartSpec, bridge_bolt_angles, bridge_height, bridge_width, cut_all, engraving_marks, platform_ring_t, post_angles, table_clamp_mm, stack, tick_mark, translation)
 from .ring import (bridge_half_length)
 
 BRIDGE_SLOT_HALF = hw.SLIDER_TRAVEL_MM + hw.SLIDER_BOLT_GAP / 2

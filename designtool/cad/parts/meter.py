@@ -19,8 +19,9 @@ from .. import hardware as hw
 from .. import joints as J
 from .. import sensor_drawings as SD
 from ...mechanism import sensing
+from .fairlead import post_footprint
 from .common import (ARC_T, CONFIGS, DOWN, POST_BOSS_R, PartSpec, RING_JOINT, SPLICE_KEEP_MM, cut_all,
-                     gap_positions, per_record, platform_ring_t, polar_angle, post_angles, post_footprint, eyelet_footprint, ring_step_deg, stack, translation)
+                     gap_positions, per_record, platform_ring_t, polar_angle, post_angles, eyelet_footprint, ring_step_deg, stack, translation)
 from . import meter_module as MM
 from . import ring as _ring
 from . import shank as _shank

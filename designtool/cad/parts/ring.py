@@ -12,7 +12,19 @@ from .. import geometry as g
 from .. import hardware as hw
 from .. import joints as J
 from . import fairlead as FL
-from .common import (post_clamp_mm, post_mouth_boss_r, CONFIGS, DOWN, POST_BOSS_R, PartSpec, RING_JOINT, SPLICE_KEEP_MM, SPLICE_NUT_KEEP_MM, bridge_bolt_angles, bridge_bolts, engraving_marks, plate_solid, platform_ring_t, post_angles, post_footprint, post_mouth_d, post_steps, EYELET_BOSS_R, EYELET_HOLE_D, eyelet_footprint, ring_anchor_cuts, ring_step_deg, stack, tick_mark, translation)
+from .fairlead import post_footprint, post_mouth_boss_r, post_mouth_d
+from .common import (post_clamp_mm, CONFIGS, footprint, DOWN, POST_BOSS_R, PartSpec, RING_JOINT, SPLICE_KEEP_MM, SPLICE_NUT_KEEP_MM, bridge_bolt_angles, bridge_bolts, engraving_marks, plate_solid, platform_ring_t, post_angles, post_steps, EYELET_BOSS_R, EYELET_HOLE_D, eyelet_footprint, ring_step_deg, stack, tick_mark, translation)
+
+def ring_anchor_cuts(rec, r, config, ring):
+    """Ring holes under the posts (cable hole keeps 2 walls to any cut or splice bolt)."""
+    cuts = []
+    for a, ang in zip(rec.anchors, post_angles(rec, config, ring)):
+        c, b1, b2 = footprint(r, ang, post_mouth_d(rec))
+        cuts.append(g.hole(f"cable {a.cable} hole", c, hw.CABLE_HOLE_D if config == "fixed" else hw.M4.clearance_d,
+                           keep_mm=2 * hw.MIN_WALL_MM))
+        cuts += [g.hole(f"cable {a.cable} post bolt {i + 1}", b, hw.M4.clearance_d) for i, b in enumerate((b1, b2))]
+    return cuts
+
 
 def platform_ring(rec):
     """Patient-specific platform ring on the robot platform radius, centred on the platform pivot:
