@@ -35,6 +35,10 @@ DESIGNS = {  # name: (PatientSpec keywords, DesignOptions keywords) of the desig
     "wide_1560": (dict(height_mm=1560.0), dict(robot_platform_radius_mm=132.5, robot_base_radius_mm=180.0,
                                                anchor_angles_deg=(WIDE_ROW, WIDE_ROW))),
     "default_r115": ({}, dict(robot_platform_radius_mm=115.0)),  # a 30 deg turn on a ring where a 35 deg mouth needs 2 steps
+    # unequal rings and a 25 deg twist (the woman P50's 113.46 N design of docs/optimize.md): the cables turn 60 deg
+    "twisted_107_180": (dict(sex="female", percentile=50.0), dict(
+        robot_platform_radius_mm=107.0, robot_base_radius_mm=180.0,
+        anchor_angles_deg=((25.0, -150.0, 75.0, -100.0), (0.0, -175.0, 100.0, -75.0)))),
 }
 # ISO 4762 M4 socket head: dk 7.0 mm (docs/parts.md's table), counterbored at dk + 0.4; the 3 mm cable hole
 M4_COUNTERBORE_D = 7.0 + 0.4
@@ -143,7 +147,7 @@ def test_the_cable_leaves_the_post_tangent_to_a_mouth_of_the_makers_radius(recor
     bends = [_circumradius(pts[k], pts[k + s], pts[k + 2 * s]) for k in range(len(pts) - 2 * s)]
     assert min(bends) >= 0.98 * MIN_TREAD_R_MM, min(bends)
     turn = _max_exit_turn_deg(rec)
-    assert 20.0 < turn < 50.0  # the cable really turns (else the test shows nothing)
+    assert 20.0 < turn < 65.0  # the cable really turns (else the test shows nothing)
     assert slopes[-1] >= turn, (slopes[-1], turn)  # the steepest exit still leaves on the torus, below the top edge
     # the flare the bend rule asks for over that turn is in the mouth (not only a radius: the depth too)
     need = MIN_TREAD_R_MM * (1 - math.cos(math.radians(turn)))
