@@ -121,8 +121,8 @@ def _rank(d: Design):
     return (not d.passed, not geo, peak if np.isfinite(peak) else np.inf)
 
 
-MAX_STARTS = 4  # screened starting points of the constrained search, each climbed and built in full
-MAX_SCREEN_CALLS = 60  # cheap parts screens (``screen``) of the constrained local search
+MAX_STARTS = 8  # screened starting points of the constrained search, each climbed and built in full
+MAX_SCREEN_CALLS = 120  # cheap parts screens (``screen``) of the constrained local search
 FREE_PASS_MARGIN_N = 0.5  # step 5 runs when the search without the motor rule beats step 4's optimum by more
 BAD_HOLE_BUCKET_MM = 5.0  # a hole a screen blamed is avoided on rings within this bucket of radius
 
