@@ -14,11 +14,11 @@ from designtool.patient.ankle import PatientSpec
 
 @pytest.fixture(scope="module")
 def failing():
-    """The optimiser (the model's search, no parts: seconds) for the default patient held to a 90 N cable
-    limit, which no design of the search reaches."""
+    """The optimiser (the model's search, no parts: seconds) for the default patient held to a 70 N cable
+    limit, which no design of the search reaches (asserted; 90 N was reached once the stroke budget became 150 mm)."""
     spec = PatientSpec()
     opts = DesignOptions()
-    opts = dataclasses.replace(opts, actuation=dataclasses.replace(opts.actuation, t_max_n=90.0))
+    opts = dataclasses.replace(opts, actuation=dataclasses.replace(opts.actuation, t_max_n=70.0))
     res = optimize_design(spec, opts)
     assert not res.optimum.passed and tuple(res.optimum.failed_checks) == ("therapy_envelope",)
     return spec, opts, res

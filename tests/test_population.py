@@ -282,7 +282,8 @@ def test_design_checks_not_vectorized_are_listed_or_run_per_patient(monkeypatch)
     ``per_patient=True`` build_design runs it; here stroke_within_limits plays that part."""
     p = population.load_population("us-adults").sample(80, 9)
     size = sizing.PrintedSize.scaled(1800.0)
-    box = DesignOptions(load_case=loads.LoadCase((5.0, 3.0)))  # the issue-12 box: enough patients pass the rest
+    # the issue-12 box, so that enough patients pass the rest; the earlier 100 mm stroke budget, so that some fail it
+    box = DesignOptions(load_case=loads.LoadCase((5.0, 3.0)), max_stroke_mm=100.0)
     full = sizing.accommodation(size, p, box, grid_n=5)
     monkeypatch.setattr(sizing, "CHECK_NAMES", tuple(c for c in sizing.CHECK_NAMES if c != "stroke_within_limits"))
     part = sizing.accommodation(size, p, box, grid_n=5)
