@@ -45,8 +45,24 @@ M4_COUNTERBORE_D = 7.0 + 0.4
 CABLE_HOLE_D = 3.0
 
 
+SERVED_SWEEP_DEG = 90.0  # the mouth's cap raised to a quarter torus: the posts measured here serve their whole turn
+
+
+@pytest.fixture(scope="module", autouse=True)
+def every_turn_served():
+    """The default caps the sweep at 35 deg (fairlead.MAX_SWEEP_DEG, the lead's decision: docs/parts.md); the
+    tests of this module measure the post sized for the design's whole turn, as with the cap at 90 deg. The
+    default cap is tested by test_the_default_cap_names_the_turn_past_it (its own records)."""
+    from designtool.cad.parts import fairlead
+
+    mp = pytest.MonkeyPatch()
+    mp.setattr(fairlead, "MAX_SWEEP_DEG", SERVED_SWEEP_DEG)
+    yield
+    mp.undo()
+
+
 @pytest.fixture(scope="module")
-def records():
+def records(every_turn_served):
     from designtool.design import DesignOptions
 
     return {k: record_of(build_design(PatientSpec(**kw), DesignOptions(**opt))) for k, (kw, opt) in DESIGNS.items()}
@@ -261,3 +277,30 @@ def test_the_post_with_its_mouth_slices(records, tmp_path):
     f.write_bytes(M.stl_bytes(head))
     r = slicer.slice_stl(f, pr)
     assert r["ok"] is True and r["on_bed"] and r["filament_g"] > 0, r
+
+
+def test_the_default_cap_names_the_turn_past_it(monkeypatch):
+    """With the default cap (35 deg) the 1560 mm size's post, whose cables turn 40+ deg, keeps the 35 deg mouth:
+    narrower than the served one, and its description (BOM, setup sheet) names the excess, from the turn measured
+    here by modern_robotics' PoE."""
+    from designtool.cad.parts import fairlead
+    from designtool.design import DesignOptions
+
+    monkeypatch.setattr(fairlead, "MAX_SWEEP_DEG", 35.0)
+    kw, opt = DESIGNS["wide_1560"]
+    rec = record_of(build_design(PatientSpec(**kw), DesignOptions(**opt)))
+    turn = _max_exit_turn_deg(rec)
+    assert turn > 35.0 + fairlead.FAIRLEAD_MARGIN_DEG
+    post = P.anchor_post(rec)
+    words = post.description.split("the cable turns up to ")[1]
+    named_turn = float(words.split(" deg")[0])
+    assert abs(named_turn - turn) < 0.5, (named_turn, turn)
+    assert "past the fairlead mouth's 35 deg" in post.description
+    r_max = _mouth_r_max(rec)  # past the widest (served) mouth, short of the post's other surfaces
+    capped = _profile(_stl_mesh(post.solid), r_max)[:, 1].max()  # the mouth's top radius, read off the STL
+    cap_r = CABLE_HOLE_D / 2 + MIN_TREAD_R_MM * (1 - math.cos(math.radians(35.0)))  # the bend rule's torus at 35 deg
+    assert abs(capped - cap_r) < 0.05, (capped, cap_r)
+    monkeypatch.setattr(fairlead, "MAX_SWEEP_DEG", SERVED_SWEEP_DEG)
+    served_post = P.anchor_post(record_of(build_design(PatientSpec(**kw), DesignOptions(**opt))))
+    served = _profile(_stl_mesh(served_post.solid), r_max)[:, 1].max()
+    assert served > capped + 0.5 and "past the fairlead mouth" not in served_post.description

@@ -18,7 +18,7 @@ from designtool.patient.ankle import PatientSpec
 # a tall size's ring (132.5 / 180 mm) with a post under each forefoot FSR's nominal place (found by a sweep of
 # hole settings at H_s 1640 and 1760 mm: both refused with the fixed pockets)
 CASES = {"h1760_radial": (1760.0, (10.0, -155.0, 110.0, -75.0), (10.0, -155.0, 110.0, -75.0)),
-         "h1640_twisted": (1640.0, (30.0, -175.0, 90.0, -55.0), (10.0, -155.0, 110.0, -75.0))}
+         "h1640_twisted": (1640.0, (20.0, -165.0, 100.0, -65.0), (10.0, -155.0, 110.0, -75.0))}
 
 
 def _top_hits(mesh, pts):

@@ -23,9 +23,10 @@ from .common import CONFIGS, POST_BOSS_R, REF_CABLE, cable_ends, footprint, per_
 
 FAIRLEAD_GRID_N = 21  # ROM grid (n x n poses) over which the cable's exit directions are taken
 FAIRLEAD_MARGIN_DEG = 2.0  # the mouth sweeps this much past the largest exit turn on that grid (a pose between nodes)
-MAX_SWEEP_DEG = 90.0  # a quarter torus: past it the tread would turn down again (a cable turning further leaves over
-# the rim, ``Mouth.over_rim_deg``; no design of the optimiser's space comes near: 60 deg at most measured). 35 gives the
-# capped mouth of before for large turns (the four-size reconfigurable share 0.789 against 0.702: docs/population.md)
+MAX_SWEEP_DEG = 35.0  # the mouth's sweep is capped here (decision, lead: docs/parts.md "Turns past the old bound"): a
+# cable turning further leaves over the rim by the excess (``Mouth.over_rim_deg``, named in the post's description).
+# Measured (10,000 us-adults, seed 1, four reconfigurable sizes): 35 deg 0.937, 50 deg 0.925, 90 deg (a quarter torus,
+# every turn served) 0.904; the man P5 optimum 96.0 N at 35 deg, 118.4 N at 90 deg
 ARC_STEP_DEG = 1.0  # the mouth's profile: a vertex every degree of the torus (0.29 mm facets at the 16.7 mm tread)
 MOUTH_SEGMENTS = 64  # circular segments of the revolved mouth and hole
 
