@@ -104,3 +104,18 @@ def mr_foot_poses(rec, n):
     for a1 in np.radians(np.linspace(*rec.rom_deg["talocrural"], n)):
         for a2 in np.radians(np.linspace(*rec.rom_deg["subtalar"], n)):
             yield mr.MatrixExp6(mr.VecTose3(tw(rec.tc) * a1)) @ mr.MatrixExp6(mr.VecTose3(tw(rec.st) * a2))
+
+
+def assert_actuator_parts_print(rec, printer):
+    """Every printed actuator part of ``rec`` passes the mesh checks and lies on ``printer``'s bed; returns the parts."""
+    from designtool.cad import geometry as g, mesh as M
+    from designtool.cad.parts import actuator as AC
+
+    parts = AC.actuator_parts(rec)
+    for part in parts:
+        tm, simple = g.mesh_and_solid(part.solid)
+        chk = M.check_mesh(tm, solid=simple)
+        assert chk["passed"], (part.name, chk)
+        posed, _ = M.print_pose(tm, printer)
+        assert posed is not None and M.bed_fit(M.stl_bytes(posed), printer)["fits_bed"], part.name
+    return parts

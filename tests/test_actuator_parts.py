@@ -7,11 +7,12 @@ import numpy as np
 import pytest
 
 from designtool.cad.parts import actuator as AC
-from designtool.cad import geometry as g, mesh as M, printers, strength
+from designtool.cad import geometry as g, printers, strength
 from designtool.design import DesignOptions, build_design
 from designtool.patient.ankle import PatientSpec
 from designtool.io.manifest import record_of
 from designtool.mechanism import actuation as A
+from helpers import assert_actuator_parts_print
 
 
 def _rec(spec=PatientSpec(), motor=None):
@@ -28,12 +29,7 @@ CASES = [pytest.param(PatientSpec(sex="male", percentile=95.0), None, id="male_p
 def test_parts_pass_mesh_bed_and_strength_checks(spec, motor):
     rec = _rec(spec, motor)
     printer = printers.get_printer()
-    for part in AC.actuator_parts(rec):
-        tm, simple = g.mesh_and_solid(part.solid)
-        chk = M.check_mesh(tm, solid=simple)
-        assert chk["passed"], (part.name, chk)
-        posed, _ = M.print_pose(tm, printer)
-        assert posed is not None and M.bed_fit(M.stl_bytes(posed), printer)["fits_bed"], part.name
+    for part in assert_actuator_parts_print(rec, printer):
         assert part.placements and (part.purchased or part.name == "oldham_disc")
     res = AC.strength(rec, printer)
     assert {r.part for r in res} == {"cable_drum", "actuator_unit", "horn_coupler", "oldham_disc", "drum_bridge"}

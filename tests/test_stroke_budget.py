@@ -10,12 +10,13 @@ import math
 import numpy as np
 import pytest
 
-from designtool.cad import actuator_checks, geometry as g, mesh as M, printers, strength
+from designtool.cad import actuator_checks, geometry as g, printers, strength
 from designtool.cad.parts import actuator as AC
 from designtool.design import DEFAULT_MAX_STROKE_MM, DesignOptions, build_design
 from designtool.io.manifest import record_of
 from designtool.mechanism import loads
 from designtool.patient.ankle import PatientSpec
+from helpers import assert_actuator_parts_print
 
 
 @pytest.fixture(scope="module")
@@ -58,12 +59,7 @@ def test_the_printed_groove_holds_the_long_stroke(rec):
 
 def test_the_long_stroke_unit_prints_and_keeps_its_fleet_angle(rec):
     printer = printers.get_printer()
-    for part in AC.actuator_parts(rec):
-        tm, simple = g.mesh_and_solid(part.solid)
-        chk = M.check_mesh(tm, solid=simple)
-        assert chk["passed"], (part.name, chk)
-        posed, _ = M.print_pose(tm, printer)
-        assert posed is not None and M.bed_fit(M.stl_bytes(posed), printer)["fits_bed"], part.name
+    assert assert_actuator_parts_print(rec, printer)
     assert strength.strength_check(AC.strength(rec, printer))["passed"]
     fleet = actuator_checks._fleet(rec)
     assert fleet.passed, fleet.detail
