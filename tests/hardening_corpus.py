@@ -53,7 +53,7 @@ def case(id, set_, argv, expect, field, stdout_has=None):
 
 
 # manifests made by ``designtool design ARGS --out FILE`` before the cases run: {d:NAME}
-DESIGNS = {"h2500": ["--height-mm", "2500"], "rom90": ["--rom-tc", "-90", "90", "--rom-st", "-90", "90"],
+DESIGNS = {"h2500": ["--height-mm", "2500", "--max-stroke-mm", "100"], "rom90": ["--rom-tc", "-90", "90", "--rom-st", "-90", "90"],
            "h2300": ["--height-mm", "2300"],
            # issue 13: a measured foot and a fixed printed size enter the id (through inputs.foot_mm / .size)
            "sized": ["--foot-length-mm", "270", "--robot-platform-radius-mm", "95"]}
@@ -199,8 +199,9 @@ case("build-out-empty", "cli", ["build", "--design", "{valid}", "--out", "", "--
 case("build-out-under-file", "cli", ["build", "--design", "{valid}", "--out", "{f:plain_file}/o", "--no-slice"], 2, "out")
 for v in (["nan", "250", "250"], ["0", "250", "250"], ["-1", "250", "250"], ["inf", "250", "250"]):
     case(f"build-bed-{v[0]}", "cli", ["build", "--design", "{valid}", "--bed", *v, "--out", "{tmp}/o"], 2, "bed")
-case("build-height-2500-fails-checks", "cli", ["build", "--height-mm", "2500", "--out", "{tmp}/o", "--no-slice"],
-     1, "stroke_within_limits")
+# a design failing its checks: 2500 mm under the earlier 100 mm stroke budget (the 150 mm default carries it)
+case("build-height-2500-fails-checks", "cli", ["build", "--height-mm", "2500", "--max-stroke-mm", "100", "--out", "{tmp}/o",
+                                                "--no-slice"], 1, "stroke_within_limits")
 case("build-rom90-fails-checks", "cli", ["build", "--design", "{d:rom90}", "--out", "{tmp}/o", "--no-slice"], 1,
      "clearance")
 case("build-h2500-design-fails-checks", "cli", ["build", "--design", "{d:h2500}", "--out", "{tmp}/o", "--no-slice"], 1,
@@ -208,8 +209,8 @@ case("build-h2500-design-fails-checks", "cli", ["build", "--design", "{d:h2500}"
 case("simulate-rom90-fails-checks", "cli", ["simulate", "--design", "{d:rom90}", "--grid", "2"], 1, "clearance")
 case("build-h2500-forced", "cli", ["build", "--design", "{d:h2500}", "--force", "--out", "{tmp}/o", "--no-slice"], 0,
      "", stdout_has="force")
-case("simulate-height-2500-fails-checks", "cli", ["simulate", "--height-mm", "2500", "--grid", "2"], 1,
-     "stroke_within_limits")
+case("simulate-height-2500-fails-checks", "cli", ["simulate", "--height-mm", "2500", "--max-stroke-mm", "100", "--grid", "2"],
+     1, "stroke_within_limits")
 
 # build: issue 11's printer, assembly and strength-load options
 case("build-printer-empty", "cli", ["build", "--design", "{valid}", "--printer", "", "--out", "{tmp}/o"], 2, "printer")
@@ -636,9 +637,10 @@ for h in (1000, 1100, 1200, 1300, 1390, 1400, 1500):
     # built, or refused naming the stature (parts cannot be made) or the design check it fails
     case(f"edge-build-height-{h}", "edges", ["build", "--height-mm", str(h), "--out", "{tmp}/o", "--no-slice"], "0|1|2",
          "height_mm|fails its checks")
-for h in (2300, 2400):
-    case(f"edge-build-height-{h}", "edges", ["build", "--height-mm", str(h), "--out", "{tmp}/o", "--no-slice"], 1,
-         "stroke_within_limits")
+for h in (2300, 2400):  # built since the 150 mm stroke budget (a full build: DESIGNTOOL_SLOW_TESTS=1); refused under 100 mm
+    case(f"edge-build-height-{h}", "edges", ["build", "--height-mm", str(h), "--out", "{tmp}/o", "--no-slice"], 0, "")
+    case(f"edge-build-height-{h}-stroke-100", "edges", ["build", "--height-mm", str(h), "--max-stroke-mm", "100", "--out",
+                                                        "{tmp}/o", "--no-slice"], 1, "stroke_within_limits")
 for d in (0.1, 0.03, 0.01, 3e-3, 1e-3):
     case(f"edge-design-near-parallel-{d:g}", "edges", ["design", "--axes", f"{{f:near_parallel_{d:g}}}", "--json"],
          "1|2", "axes")

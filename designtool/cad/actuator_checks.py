@@ -113,7 +113,7 @@ def _fit(rec, parts_built, made=None):
     for p in parts_built:
         if p.body != "actuator":
             continue
-        base = (made or {}).get(p.file)  # the assembly's own manifold of this part (assembly.part_manifolds), or made here alike
+        base = made.get(p.file) if made else None  # the assembly's own manifold of this part (assembly.part_manifolds), or made here alike
         if base is None:
             base = m3.Manifold(m3.Mesh(np.asarray(p.part_mesh.vertices, np.float32), np.asarray(p.part_mesh.faces, np.uint32)))
         frames = {np.asarray(T, float).round(9).tobytes(): T for _, T in p.instances}  # both configurations: once
