@@ -386,14 +386,14 @@ def mesh_and_solid(solid, simplify_mm=1e-3):
     return tm, simple
 
 
-def min_walls(a_cuts, b_cuts, each=False):
-    """The thinnest wall from each cut of ``a_cuts`` to any of ``b_cuts`` (mm; inf when ``b_cuts`` is empty);
-    ``each``: the whole (len(a), len(b)) matrix of walls."""
-    if each:
-        return _walls(list(a_cuts), list(b_cuts))
-    if not b_cuts:
-        return np.full(len(a_cuts), np.inf)
-    return _walls(list(a_cuts), list(b_cuts)).min(1)
+def walls(a_cuts, b_cuts):
+    """The (len(a), len(b)) walls between two lists of cuts (mm; negative where they overlap)."""
+    return _walls(list(a_cuts), list(b_cuts))
+
+
+def min_walls(a_cuts, b_cuts):
+    """The thinnest wall from each cut of ``a_cuts`` to any of ``b_cuts`` (mm; inf when ``b_cuts`` is empty)."""
+    return walls(a_cuts, b_cuts).min(1, initial=np.inf)
 
 
 def cross_violations(part, a_cuts, b_cuts, min_wall=hw.MIN_WALL_MM):

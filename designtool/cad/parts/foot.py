@@ -298,7 +298,7 @@ def forefoot_fsr_centres(sg, notches, head):
     for sy in (1, -1):
         x0, y0 = Lf - FOREFOOT_FSR_BACK_MM, sy * W / 4
         others = fixed + _pockets(out)
-        walls = g.min_walls([g.hole("probe", (x0, y0), hw.FSR_POCKET_D)], others, each=True)[0]
+        walls = g.walls([g.hole("probe", (x0, y0), hw.FSR_POCKET_D)], others)[0]
         if W / 2 - abs(y0) - r >= hw.MIN_WALL_MM and walls.min(initial=np.inf) >= hw.MIN_WALL_MM - 1e-9:
             out.append((x0, y0))  # the usual case: one wall test
             continue
