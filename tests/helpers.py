@@ -119,3 +119,18 @@ def assert_actuator_parts_print(rec, printer):
         posed, _ = M.print_pose(tm, printer)
         assert posed is not None and M.bed_fit(M.stl_bytes(posed), printer)["fits_bed"], part.name
     return parts
+
+
+
+def with_patients_meter(design):
+    """``design`` with the Turmell-Meter's module circle of the patient's own proportions (1.3 x its platform
+    circle, Turmell-Bot section 2.3), as designs were made before the meter kept the published ratio to an
+    enlarged base ring (docs/meter.md, "The meter on an enlarged base ring"): a module circle that may lie
+    inside the cables, the case the meter's screens and layout search must still meet."""
+    import dataclasses
+
+    from designtool.patient.ankle import SENSOR_BASE_FACTOR
+
+    s = design.model.sensor
+    own = s.with_base_radius(SENSOR_BASE_FACTOR * s.platform_radius_mm)
+    return dataclasses.replace(design, model=dataclasses.replace(design.model, sensor=own))

@@ -100,7 +100,8 @@ def test_meter_cable_screen_misses_no_cable_the_meter_base_meets():
     against the base's own mesh: each cable as a tube of its radius + the build's 2 mm clearance over a 5 x 5
     ROM grid (PoE by modern_robotics), points inside the mesh by trimesh. Every cable the mesh meets is one
     the screen blames (the screen may blame more: it covers the splice-bar layer too); the default design is
-    clear in both; a man P50 candidate of the optimiser (rings 141 / 146 mm) meets it with every cable."""
+    clear in both; a man P50 candidate of the optimiser (rings 141 / 146 mm) with the meter of before the published
+    ratio was kept (its module circle inside the cables) meets it with every cable, with the ratio kept none."""
     from designtool.cad import cable_screen as CS
     from designtool.cad import hardware as hw
     from designtool.cad.parts import meter as M
@@ -108,7 +109,7 @@ def test_meter_cable_screen_misses_no_cable_the_meter_base_meets():
     from designtool.io.manifest import record_of
     from designtool.patient.ankle import PatientSpec
 
-    from helpers import mr_foot_poses
+    from helpers import mr_foot_poses, with_patients_meter
 
     def truth(rec):
         spec = M.sensor_base(rec)
@@ -131,8 +132,13 @@ def test_meter_cable_screen_misses_no_cable_the_meter_base_meets():
     default = record_of(build_design())
     assert truth(default) == set() and CS.cable_screen(default) == ()
     row = (10.0, -165.0, 90.0, -85.0)
-    cand = record_of(build_design(PatientSpec(sex="male", percentile=50), DesignOptions(
-        robot_platform_radius_mm=141.0, robot_base_radius_mm=146.0, anchor_angles_deg=(row, row))))
+    d = build_design(PatientSpec(sex="male", percentile=50), DesignOptions(
+        robot_platform_radius_mm=141.0, robot_base_radius_mm=146.0, anchor_angles_deg=(row, row)))
+    built = record_of(d)
+    assert built.radii.sensor_base == pytest.approx(146.0 / 0.8)
+    assert truth(built) == set() and CS.base_screen(built) == ()  # the ratio's meter: clear, and the screen says so
+    cand = record_of(with_patients_meter(d))  # the patient's own module circle, inside the cables' band
+    assert cand.radii.sensor_base < built.radii.sensor_base - 20.0
     met = truth(cand)
     assert met, "the candidate's cables should meet the meter's base (else this test shows nothing)"
     assert met <= set(CS.cable_screen(cand)), (met, CS.cable_screen(cand))
@@ -215,9 +221,11 @@ def moved():
     from designtool.io.manifest import record_of
     from designtool.patient.ankle import PatientSpec
 
+    from helpers import with_patients_meter
+
     (rp, rb), rows = LOW_WOMAN
-    rec = record_of(build_design(PatientSpec(sex="female", percentile=50), DesignOptions(
-        robot_platform_radius_mm=rp, robot_base_radius_mm=rb, anchor_angles_deg=rows)))
+    rec = record_of(with_patients_meter(build_design(PatientSpec(sex="female", percentile=50), DesignOptions(
+        robot_platform_radius_mm=rp, robot_base_radius_mm=rb, anchor_angles_deg=rows))))
     return rec, M.meter_layout(rec)
 
 
@@ -229,7 +237,8 @@ def _mesh(solid, T=None):
 
 def test_a_module_leaves_the_sensor_base_radius_when_the_cables_need_it(moved):
     """docs/meter.md, "The module's centre radius": on the sensor base radius no layout of the woman P50 design at
-    r 132.5 / 165 keeps the rule (its layout with every centre there has problems); the layout moves a module
+    r 132.5 / 165 with the patient's own meter (``helpers.with_patients_meter``: the module circle inside the cables)
+    keeps the rule (its layout with every centre there has problems); the layout moves a module
     outward, within its pad's reach of the base's band, and keeps it. On the meshes, independently of the layout's
     code: the module part placed at each chosen centre (its own mesh, the meter's turn convention) is clear of every
     cable tube over the ROM (PoE by modern_robotics, trimesh), none is over the sole plates' plan, the sensor base's

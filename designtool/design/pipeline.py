@@ -217,6 +217,8 @@ def build_design(spec: PatientSpec = PatientSpec(), options: DesignOptions = Des
     model = build_ankle_model(spec)
     layout = synthesis.layout_for(model)
     layout, sensor_radii = _size_layout(model, layout, options)
+    if options.robot_base_radius_mm is not None:
+        model = _meter_outside_base_ring(model, sensor_radii[1])
     (a, b), (c, d) = rom["talocrural"], rom["subtalar"]
     poses = ((0.0, 0.0), (a, c), (a, d), (b, c), (b, d), *extra)
     t1, t2 = synthesis.rom_grid(rom, options.grid_n)
@@ -318,6 +320,18 @@ def _size_layout(model, layout, options):
     if options.anchor_edits:
         layout = move_anchors(layout, options.anchor_edits)
     return layout, radii
+
+
+def _meter_outside_base_ring(model, size_sensor_base_mm):
+    """The Turmell-Meter's module circle never inside the published ratio to the robot's base ring (Turmell-Bot
+    section 2.3: robot radii = 0.8 x the meter's, the modules outside the cables): on a size or an optimised
+    design whose base ring has grown past 0.8 x the patient's meter base, the modules move out to
+    ``robot base radius / 0.8``; elsewhere the patient's meter as it is (docs/meter.md, "The meter on an
+    enlarged base ring")."""
+    s = model.sensor
+    if s.base_radius_mm >= size_sensor_base_mm - 1e-9:
+        return model
+    return dataclasses.replace(model, sensor=s.with_base_radius(size_sensor_base_mm))
 
 
 def _slider_checks(model, options):

@@ -202,6 +202,16 @@ class SensorGeometry:
         m = np.asarray(markers, float)
         return np.linalg.norm(m[..., :, None, :] - self.wire_exits, axis=-1)
 
+    def with_base_radius(self, base_radius_mm):
+        """The same meter with its modules on a base circle of ``base_radius_mm`` (each module centre moved
+        along its own radius, its wire exits with it; a mirrored meter stays mirrored)."""
+        r = inputs.in_range("sensor base_radius_mm", base_radius_mm, 0, 5000, lo_open=True, unit="mm")
+        centres = self.module_centers * (r / self.base_radius_mm)
+        exits = self.wire_exits + (centres - self.module_centers)[:, None, :]
+        for a in (centres, exits):
+            a.setflags(write=False)
+        return dataclasses.replace(self, base_radius_mm=float(r), module_centers=centres, wire_exits=exits)
+
     def to_json(self):
         return {
             "platform_radius_mm": self.platform_radius_mm, "base_radius_mm": self.base_radius_mm,
