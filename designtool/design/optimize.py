@@ -121,8 +121,9 @@ def _rank(d: Design):
     return (not d.passed, not geo, peak if np.isfinite(peak) else np.inf)
 
 
-MAX_STARTS = 8  # screened starting points of the constrained search, each climbed and built in full
-MAX_SCREEN_CALLS = 120  # cheap parts screens (``screen``) of the constrained local search
+MAX_STARTS = 4  # screened starting points of the constrained search, each climbed and built in full
+MAX_SCREEN_CALLS = 60  # cheap parts screens (``screen``) of the constrained local search (8 / 120 measured: the same
+# four named optima at 1.3-1.6 x the CPU, docs/optimize.md "The optima with the meter outside the enlarged base ring")
 FREE_PASS_MARGIN_N = 0.5  # step 5 runs when the search without the motor rule beats step 4's optimum by more
 BAD_HOLE_BUCKET_MM = 5.0  # a hole a screen blamed is avoided on rings within this bucket of radius
 
@@ -148,6 +149,8 @@ def optimize_design(spec: PatientSpec = PatientSpec(), options: DesignOptions = 
     pf = patient_frame(spec, options)
     s = Search(pf, options, opt, motor="printed")  # the printed motor carries it (docs/optimize.md)
     results = s.run_search()
+    if screen is None:
+        results = _free_climbs(s, pf, options, opt, results)
     ok = (lambda d: True) if accept is None else accept
     built = {}  # (radii, holes) of the options -> Design: a candidate the screen built is not built again below
 
@@ -230,6 +233,32 @@ def optimize_design(spec: PatientSpec = PatientSpec(), options: DesignOptions = 
     return OptimizeResult(heuristic, best, opt, s.count, step, s.fixed,
                           None if accept is None and screen is None else {"offered": len(tried), "rejected": rejected,
                                                                           "screened": s.screen_calls})
+
+
+FREE_CLIMBS = 4  # the search without the motor rule: its best end points climbed inside the carried set (model alone)
+
+
+def _free_climbs(s, pf, options, opt, results):
+    """Step 5 without the parts (the model alone: ``fit_each``, ``batch --optimize`` without parts): when the
+    search without the motor rule ends better than the search with it by more than :data:`FREE_PASS_MARGIN_N`,
+    its :data:`FREE_CLIMBS` best end points are climbed inside the set the printed motor carries
+    (:meth:`Search.climb`, every move scored with the motor rule) and merged into ``results`` by their score on
+    the refine grid. The motor rule cuts the set the screen's coarse grid sees: a patient whose good designs are
+    speed-limited on the XM430-W350 can have no carried design among the screened seeds, and the climbs from the
+    lowest peaks then end at small rings (docs/optimize.md, "The model-alone search and the printed motor")."""
+    free = Search(pf, options, opt).run_search()
+    best = results[0][0] if results else np.inf
+    if not free or not free[0][0] < best - FREE_PASS_MARGIN_N:
+        return results
+    res = opt.radius_resolution_mm
+    seen = {c.key(res) for _, c in results}
+    ends = []
+    for _, c in free[:FREE_CLIMBS]:
+        e = s.climb(c, lambda _c: True)
+        if e.key(res) not in seen:
+            seen.add(e.key(res))
+            ends.append((float(s.run([e], opt.refine_grid_n).score[0]), e))
+    return sorted(results + ends, key=lambda t: t[0])  # stable: ties keep the search's own first
 
 
 def _climbed(s, queue, screen, design_of):
