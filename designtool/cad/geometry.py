@@ -263,7 +263,10 @@ def split_plan(centre, k, cuts, joint, r_in, r_out, start_candidates, through_ok
         u = np.stack([np.cos(ang), np.sin(ang), np.zeros_like(ang)], -1)[:, :, None, :]  # (S, k, 1, 3)
         d = segment_distance(c + r0[None, None, :, None] * u, c + r1[None, None, :, None] * u, q0[None, None], q1[None, None])
         ok = np.all(((d - rad) >= keep - 1e-9) | (thr & (d < 1e-6)), axis=(1, 2))
-        for i in np.flatnonzero(ok):
+        idx = np.flatnonzero(ok)
+        if idx.size > 1:  # the splice bolts' walls of every such start at once: a prefilter, 1e-6 looser than the
+            idx = idx[_splice_walls_ok(centre, starts[idx], k, joint, joint_d, q0, q1, rad, keep - 1e-6)]  # check below
+        for i in idx:
             start = float(starts[i])
             joints = [h for j in range(k) for h in splice_holes(centre, start + 360.0 * j / k, joint)]
             wide = joints if joint_d is None else [dataclasses.replace(h, r=joint_d / 2) for h in joints]
@@ -277,6 +280,25 @@ def split_plan(centre, k, cuts, joint, r_in, r_out, start_candidates, through_ok
 
 
 _PLAN_CHUNK = 48  # start candidates whose ray distances are evaluated in one vectorized call
+
+
+def _splice_walls_ok(centre, starts, k, joint, joint_d, q0, q1, rad, keep):
+    """(S,) for each start, every splice bolt of :func:`splice_holes` (its k cuts; radius ``joint_d`` / 2 when
+    given, else the M4 clearance hole's) keeps ``keep`` from every feature (segments ``q0``-``q1`` of radius
+    ``rad``): the wall test of :func:`split_plan` for all starts in one vectorized call."""
+    from ..core.geometry import segment_distance
+
+    r_h = (hw.M4.clearance_d if joint_d is None else joint_d) / 2
+    pts = []
+    for j in range(k):
+        for rj, gap in joint:
+            dd = math.degrees(gap / rj)
+            for sgn in (-1, 1):
+                a = np.radians(starts + 360.0 * j / k + sgn * dd)
+                pts.append(np.stack([centre[0] + rj * np.cos(a), centre[1] + rj * np.sin(a), np.zeros_like(a)], -1))
+    P = np.stack(pts, 1)[:, :, None, :]  # (S, H, 1, 3)
+    d = segment_distance(P, P, q0[None, None], q1[None, None]) - r_h - rad
+    return np.all(d >= keep, axis=(1, 2))
 
 
 def split_sectors(solid, centre, k, start_deg, joint_cuts=()):
