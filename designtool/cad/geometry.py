@@ -225,13 +225,14 @@ def _wedge(centre, a0, a1, big):
 def splice_holes(centre, angle_deg, joint, name="splice"):
     """Bolt holes of one butt joint at ``angle_deg``: ``joint`` is a tuple of (radius, distance
     from the cut) pairs, each used on both sides of the cut (so two pairs = two bolts per side)."""
-    out = []
-    for rj, gap in joint:
-        dd = math.degrees(gap / rj)
-        for sgn in (-1, 1):
-            out.append(hole(f"{name} bolt at {angle_deg:.1f}{'+' if sgn > 0 else '-'}{gap:g}@r{rj:.0f}",
-                            polar(centre, rj, angle_deg + sgn * dd), hw.M4.clearance_d))
-    return out
+    return [hole(f"{name} bolt at {angle_deg:.1f}{'+' if sgn > 0 else '-'}{gap:g}@r{rj:.0f}",
+                 polar(centre, rj, angle_deg + sgn * dd), hw.M4.clearance_d) for rj, gap, sgn, dd in _splice_bolts(joint)]
+
+
+def _splice_bolts(joint):
+    """[(radius, gap, side -1 / +1, angle from the cut in deg)] of one butt joint's bolts, in :func:`splice_holes`'
+    order: the one home of their places (the split plans' vectorized wall test reads it too)."""
+    return [(rj, gap, sgn, math.degrees(gap / rj)) for rj, gap in joint for sgn in (-1, 1)]
 
 
 def split_plan(centre, k, cuts, joint, r_in, r_out, start_candidates, through_ok=(), min_wall=hw.MIN_WALL_MM, keepouts=(),
@@ -291,11 +292,9 @@ def _splice_walls_ok(centre, starts, k, joint, joint_d, q0, q1, rad, keep):
     r_h = (hw.M4.clearance_d if joint_d is None else joint_d) / 2
     pts = []
     for j in range(k):
-        for rj, gap in joint:
-            dd = math.degrees(gap / rj)
-            for sgn in (-1, 1):
-                a = np.radians(starts + 360.0 * j / k + sgn * dd)
-                pts.append(np.stack([centre[0] + rj * np.cos(a), centre[1] + rj * np.sin(a), np.zeros_like(a)], -1))
+        for rj, _, sgn, dd in _splice_bolts(joint):
+            a = np.radians(starts + 360.0 * j / k + sgn * dd)
+            pts.append(np.stack([centre[0] + rj * np.cos(a), centre[1] + rj * np.sin(a), np.zeros_like(a)], -1))
     P = np.stack(pts, 1)[:, :, None, :]  # (S, H, 1, 3)
     d = segment_distance(P, P, q0[None, None], q1[None, None]) - r_h - rad
     return np.all(d >= keep, axis=(1, 2))
