@@ -19,6 +19,7 @@ import re
 from . import files
 
 HTML_NAME, PDF_NAME, MD_NAME = "setup_sheet.html", "setup_sheet.pdf", "setup_sheet.md"
+IMAGE_ZLIB_LEVEL = 3  # the renders' deflate level in the PDF (sheet_pdf)
 PDF_DATE = datetime.datetime(2000, 1, 1, tzinfo=datetime.timezone.utc)  # fixed: the same sheet, the same bytes
 
 PRINT_CSS = """
@@ -253,12 +254,12 @@ class _Page:
             if line and x + pre + w > right + 1e-6:
                 lines.append(line)
                 line, x, pre = [], x0, 0.0
-            line.append((x + pre, text, style))
+            line.append((x + pre, text, style, bool(pre) and space[1] == style))
             x += pre + w
         lines.append(line)
         for line in lines:
             y = self._line_break()
-            for x, text, style in line:
+            for x, text, style in _line_runs(line):
                 self.font(style)
                 pdf.text(x, y, text)
             pdf.set_y(pdf.get_y() + self.LINE)
@@ -412,6 +413,20 @@ class _Page:
             pdf.set_y(pdf.get_y() + row_h + gap)
 
 
+def _line_runs(line):
+    """The words of a set line [(x, text, style, spaced)] as runs of one style each: a word set after a space
+    of its own style (``spaced``) joins the run before it with a space (which advances by the font's space
+    width, the gap :meth:`_Page.flow` set them apart by), so that a line costs a text operator per run, not
+    per word; a word set without a space, or after one of another style, starts a run at its own x."""
+    runs = []
+    for x, text, style, spaced in line:
+        if runs and spaced and runs[-1][2] == style:
+            runs[-1][1].append(text)
+        else:
+            runs.append((x, [text], style))
+    return [(x, " ".join(words), style) for x, words, style in runs]
+
+
 def _latin1(text):
     try:
         text.encode("latin-1")
@@ -425,8 +440,19 @@ def sheet_pdf(markdown_text: str, folder=None) -> bytes:
     paragraphs, lists, tables, images; no HTML parser). Text in Latin-1 is set in the PDF's built-in
     Helvetica (no font file to read and embed); any other text in DejaVu Sans (from matplotlib's data,
     subset into the file)."""
-    from fpdf import FPDF
+    from fpdf import FPDF, image_parsing
 
+    # the renders are re-encoded by fpdf2 (decoded, rows padded, deflated): at zlib level 3 instead of the
+    # default 6 the sheet takes about 20 % less CPU and its file is about 20 % larger (flat render backgrounds
+    # deflate well at any level); fpdf2 reads the level from a module setting, restored on the way out
+    level, image_parsing.SETTINGS.compression_level = image_parsing.SETTINGS.compression_level, IMAGE_ZLIB_LEVEL
+    try:
+        return _sheet_pdf(FPDF, markdown_text, folder)
+    finally:
+        image_parsing.SETTINGS.compression_level = level
+
+
+def _sheet_pdf(FPDF, markdown_text, folder):
     pdf = FPDF(format="A4", unit="mm")
     pdf.set_creation_date(PDF_DATE)
     pdf.set_title(_title(markdown_text))
