@@ -114,6 +114,13 @@ def to_manifold(mesh):
     return m3.Manifold(m3.Mesh(np.asarray(mesh.vertices, np.float32), np.asarray(mesh.faces, np.uint32)))
 
 
+def _part_manifold(p):
+    """The manifold of a built part in its part frame: the one its mesh was read from when the build kept it,
+    else one made from the mesh (a part set made before, or by hand)."""
+    solid = getattr(p, "part_solid", None)
+    return solid if solid is not None else to_manifold(p.part_mesh)
+
+
 def part_manifolds(items):
     """{file: :func:`to_manifold` of its part mesh, in the part frame} of the part items (:func:`part_items`
     made each once: the splice and actuator checks take them from there)."""
@@ -135,7 +142,7 @@ def part_items(parts, configs=CONFIGS):
             if key in out:
                 out[key] = dataclasses.replace(out[key], configs=out[key].configs | {cfg})
                 continue
-            base = to_manifold(p.part_mesh) if base is None else base
+            base = _part_manifold(p) if base is None else base
             sol = base.transform(J.affine(T))
             mesh = p.part_mesh.copy()
             mesh.apply_transform(T)
@@ -304,7 +311,7 @@ def check_splice_contact(parts_built, items):
         if not p.name.endswith("_splice"):
             continue
         ring = p.name[: -len("_splice")]
-        bar = made[p.file] if p.file in made else to_manifold(p.part_mesh)
+        bar = made[p.file] if p.file in made else _part_manifold(p)
         seen = {}
         for cfg, T in p.instances:
             key = np.asarray(T, float).round(9).tobytes()

@@ -74,6 +74,14 @@ class BuiltPart:
     body: str = "platform"  # "platform" (moves with the foot), "shank" or "actuator"
     purchased: tuple = ()  # bought parts outside the joint model, per instance (PartSpec.purchased)
     read_back: trimesh.Trimesh | None = dataclasses.field(default=None, compare=False, repr=False)  # load_stl(stl), kept
+    # the manifold ``part_mesh`` was read from (vertex for vertex, :func:`~designtool.cad.geometry.mesh_and_solid`),
+    # kept so that the assembly checks place it instead of rebuilding a manifold from the mesh (issue 32)
+    part_solid: object = dataclasses.field(default=None, compare=False, repr=False)
+
+    def __getstate__(self):
+        """Pickled (a process pool, a test's memo) without the manifold, which does not pickle: the assembly
+        checks then make it from the mesh."""
+        return {**self.__dict__, "part_solid": None}
 
     @property
     def file(self):
@@ -129,17 +137,17 @@ def _sector_too_big(xy, centre, k, start_deg, joints, printer, r_in, r_out):
 def _splice_bar_cached(joint, centre_r, printer, style, t):
     bar, solid = g.mesh_and_solid(g.splice_bar(joint, centre_r, style, t))
     bc, bdata, bt, bback = _posed(bar, printer, wall_solid=solid)
-    return bar, bc, bdata, bt, bback
+    return bar, bc, bdata, bt, bback, solid
 
 
 def splice_bar_checked(joint, centre_r, printer, style="trap", t=hw.PLATE_T):
-    """(mesh, checks, stl bytes, turn, stl read back) of the splice bar of a joint: built and checked once per
+    """(mesh, checks, stl bytes, turn, stl read back, manifold) of the splice bar of a joint: built and checked once per
     process for each (joint, radius, printer, style), keyed on the exact floats (a rounded key would hand
     one patient's bar to another whose numbers differ in the last digits: not byte-identical);
     copies are handed out (the read-back mesh is shared: never changed in place)."""
     joint = tuple((float(r), float(d)) for r, d in joint)
-    bar, bc, bdata, bt, bback = _splice_bar_cached(joint, float(centre_r), printer, style, float(t))
-    return bar.copy(), copy.deepcopy(bc), bdata, bt, bback
+    bar, bc, bdata, bt, bback, solid = _splice_bar_cached(joint, float(centre_r), printer, style, float(t))
+    return bar.copy(), copy.deepcopy(bc), bdata, bt, bback, solid
 
 
 def _pieces(s, k, start, joints):
@@ -188,7 +196,7 @@ def _split(s, printer, xy=None, keepouts=()):
             c["split_start_deg"] = start
             if isinstance(start, tuple):  # an unequal split: its cut angles (the first is its start)
                 c["split_start_deg"], c["split_cuts_deg"] = start[0], list(start)
-            built.append((pm, c, data, t, back))
+            built.append((pm, c, data, t, back, solid))
             if not c["passed"]:  # this k is out: no need to build and check its other pieces
                 break
         if all(b[1]["passed"] for b in built):
@@ -304,14 +312,14 @@ def build_part_set(rec: DesignRecord, printer=None, quiet=True):
         plain, plain_solid = g.mesh_and_solid(s.solid)
         pose = print_pose(plain, printer)
         if pose[0] is not None or s.split_centre is None:
-            mesh = plain
+            mesh, mesh_solid = plain, plain_solid
             if s.marks is not None:
-                mesh = g.to_trimesh(s.solid - s.marks.solid())
+                mesh, mesh_solid = g.mesh_and_solid(s.solid - s.marks.solid())
                 pose = print_pose(mesh, printer)
             checks, data, turn, back = _posed(mesh, printer, s.bodies, plain=plain, wall_solid=plain_solid, pose=pose)
             if checks["passed"]:
                 out[s.name] = [BuiltPart(s.name, s.description, s.quantity, None, 1, data, inst, mesh, checks, turn, s.joints,
-                                         s.config, s.body, purchased=s.purchased, read_back=back)]
+                                         s.config, s.body, purchased=s.purchased, read_back=back, part_solid=mesh_solid)]
                 continue
             failed = [k for k in MESH_CHECKS + ("fits_bed",) if not checks[k]]
             problems.append(f"{s.name}: failed {', '.join(failed)} (min wall {checks['min_wall_mm']} mm)")
@@ -352,7 +360,7 @@ def _add_split(s, res, inst, problems, bars, printer):
         problems.append(f"{s.name}: no split into 2..8 segments fits the bed less the margin ({X:g} x {Y:g} mm) "
                         "with walls of at least 2 mm, clear of the parts and screws on its faces")
         return []
-    k, start, built, (bar, bc, bdata, bt, bback) = res
+    k, start, built, (bar, bc, bdata, bt, bback, bsolid) = res
     joints = list(s.joints)
     bar_inst = []
     for cfg, T in inst:
@@ -361,10 +369,12 @@ def _add_split(s, res, inst, problems, bars, printer):
         for j in range(k):
             bar_inst.append((cfg, P.splice_bar_placement(s, T, g.cut_angles(k, start)[j])))
     out = [BuiltPart(s.name, s.description, s.quantity, i, k, data, inst, pm, c, t, tuple(joints) if i == 0 else (), s.config,
-                     s.body, purchased=s.purchased if i == 0 else (), read_back=back) for i, (pm, c, data, t, back) in enumerate(built)]
+                     s.body, purchased=s.purchased if i == 0 else (), read_back=back, part_solid=solid)
+           for i, (pm, c, data, t, back, solid) in enumerate(built)]
     style = {"trap": "nut traps", "counterbore": "button-head counterbores", "plain": "plain holes"}[P.bar_style(s)]
     out.append(BuiltPart(f"{s.name}_splice", f"splice bar for the {k} butt joints of {s.name}: 2 x M4 each side, {style}",
-                         k * s.quantity, None, 1, bdata, tuple(bar_inst), bar, bc, bt, (), s.config, s.body, read_back=bback))
+                         k * s.quantity, None, 1, bdata, tuple(bar_inst), bar, bc, bt, (), s.config, s.body, read_back=bback,
+                         part_solid=bsolid))
     return out
 
 
