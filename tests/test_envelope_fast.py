@@ -103,6 +103,50 @@ def test_degenerate_geometry_against_linprog():
     assert _close(fast, envelope.min_peak_tensions(A, b, 2.0)[0])
 
 
+def _qp_distribution(A, b, t_min, t, weight=1e4):
+    """min |T|^2 s.t. A T = -b, t_min <= T <= t (the least-squares min-peak distribution) by scipy's bounded
+    least squares (BVLS, an exact active-set method) on |T|^2 + weight^2 |A T + b|^2: the equality as a
+    penalty, met to ~|T| / weight^2 (SLSQP stalls on the flat families of parallel cables)."""
+    from scipy.optimize import lsq_linear
+
+    n = A.shape[1]
+    r = lsq_linear(np.vstack([np.eye(n), weight * A]), np.r_[np.zeros(n), -weight * b], bounds=(t_min, t + 1e-9),
+                   method="bvls", tol=1e-14)
+    return r.x
+
+
+def test_envelope_distribution_is_the_least_squares_min_peak_one_on_random_and_parallel_cables():
+    """hold_envelope's distribution (read off the zonotope's face where it is unique, the least-squares solve
+    where cables are parallel) against the LP's peak and BVLS's min |T|^2 with A T = -b, t_min <= T <= t*:
+    random structures (a unique distribution) and structures with two parallel cables (a family: the tie-break
+    decides); every distribution balances its load and peaks at t*."""
+    rng = np.random.default_rng(21)
+    A = rng.normal(size=(40, 2, 4)) * 60
+    par = rng.normal(size=(20, 2, 4)) * 60
+    par[:, :, 1] = par[:, :, 0] * rng.uniform(0.3, 2.0, size=(20, 1))  # cable 2 parallel to cable 1
+    A = np.concatenate([A, par])
+    bg = rng.normal(size=(len(A), 2)) * 1500
+    r = envelope.hold_envelope(A, bg, 1500.0, 1000.0, 2.0, 150.0)
+    held, worst, parallel_seen = 0, 0.0, 0
+    for p in range(len(A)):
+        for k, c in enumerate(r.corners_nmm):
+            b = bg[p] + c
+            t = lp_peak(A[p], b, 2.0)
+            assert np.isfinite(t) == np.isfinite(r.peak_n[p, k]), (p, k)
+            if not np.isfinite(t):
+                assert np.all(np.isnan(r.tensions_n[p, k]))
+                continue
+            held += 1
+            parallel_seen += p >= 40
+            T = r.tensions_n[p, k]
+            assert abs(r.peak_n[p, k] - t) <= 1e-6 * max(1.0, t)
+            assert np.abs(A[p] @ T + b).max() <= 1e-6 * max(1.0, np.abs(b).max())
+            assert T.min() >= 2.0 - 1e-7 and abs(T.max() - t) <= 1e-6 * max(1.0, t)
+            worst = max(worst, float(np.abs(T - _qp_distribution(A[p], b, 2.0, t)).max()))
+    assert held > 60 and parallel_seen > 20  # both kinds exercised
+    assert worst < 1e-4, worst  # N, on peaks of 10-230 N
+
+
 def test_rank_one_follows_the_vertex_solver_convention():
     """All columns parallel: the LP holds only loads on one line; both solvers answer inf (stated)."""
     d = np.array([3.0, -4.0])

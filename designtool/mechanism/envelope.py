@@ -42,8 +42,14 @@ normal; parallel columns repeat one; ``h(u) = 0`` is a lost force closure (Z0 in
 loads beyond it not held at any t); rank < 2 gives inf as in :func:`min_peak_tensions` (the exact
 solver's convention, kept so both verdicts agree). Over a whole therapy box the worst corner of each
 normal is explicit (:func:`box_peak_tensions`), so a pose costs 2 n ratios for all four corners.
-``designtool design`` keeps the vertex solver (it reports the distribution); the population path
-(``sizing.accommodation``) uses the closed form; the tests check both against ``linprog``.
+
+The distribution, from the same face (:func:`hold_envelope`, ``designtool design``): the load lies on the
+face of ``s Z0`` whose normal ``w = +-u_i`` bounds the gauge; a point of that face has every cable j != i at
+its extreme for ``w`` (``T_j = t*`` where ``w . a_j > 0``, ``t_min`` where ``< 0``) and cable i free, fixed by
+``A T = -b``. So the min-peak distribution is unique unless a cable is parallel to a_i, and then the
+least-squares tie-break (:func:`least_squares_min_peak`) picks one of the family; the vertex solver
+(:func:`min_peak_tensions`) remains for the neutral pretension and as the last resort. The tests check the
+peaks against ``linprog`` and the distributions against scipy's bounded least squares.
 """
 from __future__ import annotations
 
@@ -186,20 +192,65 @@ def required_peak_tensions(A, b, t_min):
     single = b.ndim == 2
     if A.ndim != 3 or A.shape[1] != 2 or b.shape[0] != A.shape[0] or b.shape[-1] != 2 or b.ndim not in (2, 3):
         raise ValueError(f"structure: need A (P, 2, n) and b (P, 2) or (P, K, 2), got {A.shape} and {b.shape}")
-    bb = b[:, None, :] if single else b  # (P, K, 2)
+    peak = _gauge(A, b[:, None, :] if single else b, t_min)[0]
+    return peak[:, 0] if single else peak
+
+
+def _gauge(A, bb, t_min):
+    """:func:`required_peak_tensions` of A (P, 2, n) and bb (P, K, 2): the peak (P, K) and what
+    :func:`_face_distribution` reads: x (P, K, 2), the ratios of the normals +u_i and -u_i (2 n, P, K),
+    the poses with a flat normal (P,)."""
     u0, u1, ih_pos, ih_neg, flat_pos, flat_neg, norm, scale, rank_ok = _zonotope(A)
     x = -bb - (t_min * A.sum(-1))[:, None, :]  # (P, K, 2) = -b - c0
     e = x[None, ..., 0] * u0[..., None]
     e += x[None, ..., 1] * u1[..., None]  # (n, P, K) u_i . x
-    s = np.maximum(np.maximum(e * ih_pos[..., None], e * ih_neg[..., None]).max(0), 0.0)  # (P, K)
-    bad = np.flatnonzero((flat_pos | flat_neg).any(0))
+    ratios = np.concatenate([e * ih_pos[..., None], e * ih_neg[..., None]])  # (2 n, P, K): +u_i, then -u_i
+    s = np.maximum(ratios.max(0), 0.0)  # (P, K)
+    flat = (flat_pos | flat_neg).any(0)
+    bad = np.flatnonzero(flat)
     if bad.size:  # a flat normal bounds nothing as s grows: held at every s (u . x <= 0) or at none
         tol = _FEAS_TOL * norm[:, bad, None] * (np.abs(x[bad]).sum(-1) + abs(t_min) * scale[bad, None] + 1.0)
         eb = e[:, bad]
         out = (flat_pos[:, bad, None] & (eb > tol)) | (flat_neg[:, bad, None] & (eb < -tol))
         s[bad] = np.where(out.any(0), np.inf, s[bad])
     peak = np.where(rank_ok[:, None], t_min + s, np.inf)
-    return peak[:, 0] if single else peak
+    return peak, x, ratios, flat
+
+
+def _face_distribution(A, x, ratios, flat, peak, t_min):
+    """The min-peak distribution (P, K, n) where it is unique, read off the zonotope's face that bounds the
+    gauge (module doc): the load ``x = A (T - t_min)`` lies on the face of ``s Z0`` with the largest ratio's
+    normal ``w = +-u_i``, whose points are ``s sum_j [w . a_j > 0] a_j + y_i a_i`` (``y_i`` in [0, s]); so
+    every cable but i sits at ``t*`` (``w . a_j > 0``) or ``t_min`` (``< 0``) and ``y_i = (x - s sum_j ...) . a_i
+    / |a_i|^2``. The distribution is the only one with that peak (hence the least-squares one) unless a cable
+    is parallel to a_i (``w . a_j = 0``: a family of them). Returns (T, where it holds): not where some
+    ``|a_i x a_j| <= 1e-9 |a_i| |a_j|`` (j != i), a normal is flat, the peak is not finite or a_i = 0."""
+    with np.errstate(invalid="ignore"):  # inf - inf at loads not held (masked below)
+        return _face(A, x, ratios, flat, peak, t_min)
+
+
+def _face(A, x, ratios, flat, peak, t_min):
+    n = A.shape[2]
+    a0, a1 = A[:, 0, :].T[:, :, None], A[:, 1, :].T[:, :, None]  # (n, P, 1)
+    k = ratios.argmax(0)  # (P, K)
+    i, sig = k % n, np.where(k < n, 1.0, -1.0)
+    ai0 = np.take_along_axis(np.broadcast_to(a0, (n,) + k.shape), i[None], 0)[0]  # (P, K)
+    ai1 = np.take_along_axis(np.broadcast_to(a1, (n,) + k.shape), i[None], 0)[0]
+    cross = ai0[None] * a1 - ai1[None] * a0  # (n, P, K) a_i x a_j = u_i . a_j
+    s = peak - t_min
+    y = np.where(sig[None] * cross > 0, s[None], 0.0)  # (n, P, K) T_j - t_min of the pinned cables
+    mine = np.arange(n)[:, None, None] == i[None]
+    y = np.where(mine, 0.0, y)
+    r0 = x[..., 0] - (y * a0).sum(0)
+    r1 = x[..., 1] - (y * a1).sum(0)
+    ai2 = ai0 * ai0 + ai1 * ai1
+    yi = (r0 * ai0 + r1 * ai1) / np.where(ai2 > 0, ai2, 1.0)
+    y = np.where(mine, yi[None], y)
+    size = np.sqrt(ai2)[None] * np.sqrt(a0 * a0 + a1 * a1)
+    parallel = ((np.abs(cross) <= 1e-9 * size) & ~mine).any(0)
+    ok = np.isfinite(peak) & ~parallel & ~flat[:, None] & (ai2 > 0)
+    T = np.moveaxis(t_min + y, 0, -1)  # (P, K, n)
+    return np.where(ok[..., None], T, np.nan), ok
 
 
 def box_peak_tensions(A, b_gravity, tc_nmm, st_nmm, t_min):
@@ -282,16 +333,34 @@ class EnvelopeResult:
 
 def hold_envelope(A, b_gravity, tc_nmm, st_nmm, t_min, t_max):
     """Required peak tension at every pose (A (P, 2, 4), gravity load b (P, 2)) and every corner of
-    the therapy box; loads ``b = b_gravity + corner``. The distribution is the least-squares one among
-    the min-peak solutions (:func:`least_squares_min_peak`), so per-cable figures (RMS) are defined. Both
-    solvers share one factorization of A (:func:`_particular`)."""
+    the therapy box; loads ``b = b_gravity + corner``. The peak is the closed form
+    (:func:`required_peak_tensions`, the zonotope gauge: 2 n ratios per load), the distribution the
+    least-squares one among the min-peak solutions (:func:`least_squares_min_peak`), so per-cable figures
+    (RMS) are defined; where that finds no point within rounding, the vertex solver's distribution
+    (:func:`min_peak_tensions`) is taken, solved for those poses only. Both distributions share one
+    factorization of A (:func:`_particular`)."""
     bg = np.asarray(b_gravity, float)
     C = corners(tc_nmm, st_nmm)
     A, b = _check_structure(A, bg[:, None, :] + C[None])
-    rank_ok, N, Tp = _particular(A, b)
-    peak, T, TpT = _vertex_solve(rank_ok, N, Tp, t_min)
-    T = _least_squares(rank_ok, N, Tp, TpT, t_min, peak, T)
+    peak, x, ratios, flat = _gauge(A, b, t_min)
+    T, unique = _face_distribution(A, x, ratios, flat, peak, t_min)
+    rest = np.flatnonzero((np.isfinite(peak) & ~unique).any(1))  # parallel cables or a flat normal: a family
+    if rest.size:
+        T[rest] = _least_squares_or_vertex(A[rest], b[rest], t_min, peak[rest], np.where(unique[rest][..., None], T[rest], np.nan))
     return EnvelopeResult(peak, T, C, float(t_min), float(t_max))
+
+
+def _least_squares_or_vertex(A, b, t_min, peak, T):
+    """Where ``T`` (P, K, n) is NaN at a held load, the least-squares min-peak distribution; where rounding leaves
+    its polygon empty, the vertex solver's."""
+    rank_ok, N, Tp = _particular(A, b)
+    T, found = _least_squares(rank_ok, N, Tp, np.ascontiguousarray(Tp.transpose(2, 1, 0)), t_min, peak, T)
+    found |= ~np.isnan(T).any(-1)
+    miss = np.flatnonzero((np.isfinite(peak) & ~found).any(1))
+    if miss.size:
+        _, Tv, _ = _vertex_solve(rank_ok[miss], N[miss], Tp[miss], t_min)
+        T[miss] = np.where(found[miss][..., None], T[miss], Tv)
+    return T
 
 
 def least_squares_min_peak(A, b, t_min, peak, T_fallback):
@@ -304,13 +373,14 @@ def least_squares_min_peak(A, b, t_min, peak, T_fallback):
     is not held) ``T_fallback`` (the vertex solver's) is kept."""
     A, b = _check_structure(A, b)
     rank_ok, N, Tp = _particular(A, b)
-    return _least_squares(rank_ok, N, Tp, np.ascontiguousarray(Tp.transpose(2, 1, 0)), t_min, peak, T_fallback)
+    return _least_squares(rank_ok, N, Tp, np.ascontiguousarray(Tp.transpose(2, 1, 0)), t_min, peak, T_fallback)[0]
 
 
 def _least_squares(rank_ok, N, Tp, TpT, t_min, peak, T_fallback):
     """:func:`least_squares_min_peak` on a factorization (``TpT`` = T_p cable-major (4, K, P)). Candidates
     (origin, 8 feet, the 24 vertices of non-parallel line pairs) are candidate-major with the poses
-    innermost; the lines ``G lam <= h`` (within ``tol``) are tested in place, line by line, over all candidates."""
+    innermost; the lines ``G lam <= h`` (within ``tol``) are tested in place, line by line, over all candidates.
+    Returns the distribution (P, K, n) and where it was found (P, K) (elsewhere ``T_fallback``)."""
     n0, n1 = np.ascontiguousarray(N[:, :, 0].T), np.ascontiguousarray(N[:, :, 1].T)  # (4, P)
     pk = np.where(np.isfinite(peak), peak, 0.0).T  # (K, P)
     G0, G1 = np.concatenate([n0, -n0]), np.concatenate([n1, -n1])  # (8, P): G lam <= h
@@ -356,4 +426,4 @@ def _least_squares(rank_ok, N, Tp, TpT, t_min, peak, T_fallback):
     lam0, lam1 = L0.reshape(C, -1)[m, cols].reshape(K, P).T, L1.reshape(C, -1)[m, cols].reshape(K, P).T  # (P, K)
     T = Tp + (lam0[..., None] * N[:, None, :, 0] + lam1[..., None] * N[:, None, :, 1])
     use = np.isfinite(peak) & rank_ok[:, None] & np.isfinite(norm[m, cols].reshape(K, P).T)
-    return np.where(use[..., None], T, T_fallback)
+    return np.where(use[..., None], T, T_fallback), use

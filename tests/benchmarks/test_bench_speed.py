@@ -13,6 +13,7 @@ VM, so that a regression fails the benchmark while the unmet target stays visibl
 (docs/batch.md, "Issue 32")."""
 import statistics
 
+import numpy as np
 import pytest
 from conftest import abba, load_now, report
 
@@ -173,10 +174,14 @@ def test_pdf_sheet(trees, sheet_folder):
 
 def test_design_and_checks(trees):
     """``build_design()`` of the default patient (every design check), best of 5 means of 20. The checks' names,
-    verdicts and values are the same on both sides; the guard 0.45 is met with margin on this VM (0.26-0.32
+    verdicts are the same on both sides, the values to 1e-9; the guard 0.45 is met with margin on this VM (0.26-0.32
     measured at load 6-9, docs/batch.md), the target 0.22 reported."""
     runs = abba(lambda name: trees[name].script(_DESIGN, 20), rounds=1)
-    assert runs["old"][0]["checks"] == runs["new"][0]["checks"]
+    old_c, new_c = runs["old"][0]["checks"], runs["new"][0]["checks"]
+    # the same names and verdicts; the values to 1e-9 relative (the envelope's peak is now the closed form of the
+    # same LP optimum, bee94b9 took the vertex solver's: they differ in the last digits)
+    assert [c[:2] for c in old_c] == [c[:2] for c in new_c]
+    assert np.allclose([c[2] for c in old_c], [c[2] for c in new_c], rtol=1e-9, atol=1e-12)
     old = min(min(r["cpu"]) for r in runs["old"])
     new = min(min(r["cpu"]) for r in runs["new"])
     _judge("speed design + all checks", old, new, 0.22, guard=0.45, old_ms=old * 1e3, new_ms=new * 1e3)
