@@ -370,6 +370,29 @@ def test_batch_optimize_builds_the_optimum_with_the_heuristic_beside_it(tmp_path
     assert all(c["passed"] for c in doc["checks"])
     again = _cli(*args)
     assert again.returncode == 0 and "up to date" in again.stdout  # same rows, same design and bytes
+    # the rerun takes the built optimum of the same request (batch.run.built_optimum) without searching again;
+    # another request, another bed, renders asked for, a changed file or a forged manifest is not taken for it
+    from designtool.batch.run import built_optimum
+    from designtool.cad import hardware as hw
+
+    folder = tmp_path / "o" / "w50"
+    heuristic_id = o["heuristic"]["design_id"]
+    rec = built_optimum(folder, heuristic_id, hw.DEFAULT_BED_MM, renders=False)
+    assert rec is not None and rec.design_id == doc["design_id"]
+    assert built_optimum(folder, build_design(PatientSpec(sex="female", percentile=55)).design_id, hw.DEFAULT_BED_MM,
+                         renders=False) is None
+    assert built_optimum(folder, heuristic_id, (200.0, 200.0, 200.0), renders=False) is None
+    assert built_optimum(folder, heuristic_id, hw.DEFAULT_BED_MM, renders=True) is None
+    assert built_optimum(folder, heuristic_id, hw.DEFAULT_BED_MM, renders=False, validated=True) is None
+    text = m.read_text()
+    forged = json.loads(text)
+    forged["optimize"]["settings"]["seeds"] = 3  # another search
+    m.write_text(json.dumps(forged))
+    assert built_optimum(folder, heuristic_id, hw.DEFAULT_BED_MM, renders=False) is None
+    m.write_text(text)
+    stl = next(m.parent.glob("*.stl"))
+    stl.write_bytes(stl.read_bytes() + b" ")
+    assert built_optimum(folder, heuristic_id, hw.DEFAULT_BED_MM, renders=False) is None
 
 
 # -- the motor rule inside the search (issues 27, 30): independent recomputation -----------------

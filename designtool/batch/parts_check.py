@@ -69,19 +69,27 @@ def shared_screens():
         _SHARED.reset(token)
 
 
+def buildable_settings(printer=None):
+    """The optimiser's settings of :func:`optimize_buildable`: the defaults, the platform radius bounded by what
+    the one-piece bridge lets fit the printer's bed (``cad.build.max_platform_radius_mm``)."""
+    from ..cad import build
+    from ..design.optimize import OptimizeOptions
+
+    base = OptimizeOptions()
+    lo, hi = base.platform_radius_range_mm
+    return dataclasses.replace(base, platform_radius_range_mm=(lo, min(hi, build.max_platform_radius_mm(printer, lo, hi))))
+
+
 def optimize_buildable(spec, options=None, printer=None):
     """:func:`designtool.optimize.optimize_design` under the build's constraint (:func:`parts_buildable`),
     its platform radius bounded by what the one-piece bridge lets fit the bed
     (``cad.build.max_platform_radius_mm``): the optimum of ``design --optimize``, ``batch --optimize`` and
     the app's Optimise."""
-    from ..cad import build
     from ..design import DesignOptions
-    from ..design.optimize import OptimizeOptions, optimize_design
+    from ..design.optimize import optimize_design
     from ..mechanism import actuation
 
-    base = OptimizeOptions()
-    lo, hi = base.platform_radius_range_mm
-    opt = dataclasses.replace(base, platform_radius_range_mm=(lo, min(hi, build.max_platform_radius_mm(printer, lo, hi))))
+    opt = buildable_settings(printer)
     # a printed actuator unit for the chosen motor (a motor the user forces stands: the parts refuse it if it has none)
     unit = lambda d: d.options.actuation.motor is not None or actuation.has_printed_unit(d.actuation.motor_choice)  # noqa: E731
     with shared_screens():  # the record and screen parts of the design built in full are the screen's

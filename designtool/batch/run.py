@@ -16,6 +16,7 @@ replaced and its row rerun, and a row that kills :data:`ALLOWED_FAILURES` + 1 wo
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 import os
 import pathlib
@@ -26,7 +27,7 @@ from ..cad import hardware as hw
 from ..core import inputs
 from ..patient import anthropometry
 from ..patient.ankle import SEXES, PatientSpec, resolve_height  # noqa: F401
-from .parts_check import (optimize_buildable, optimize_note, parts_buildable, parts_screen,  # noqa: F401
+from .parts_check import (buildable_settings, optimize_buildable, optimize_note, parts_buildable, parts_screen,  # noqa: F401
                           parts_violations, record_of_design, shared_screens, size_setting_builds)
 
 DEFAULT_PERCENTILES = (5.0, 50.0, 95.0)
@@ -263,6 +264,38 @@ def patient_folder(out_root, patient_id):
     return folder
 
 
+def built_optimum(folder, heuristic_id, bed, renders=True, force=False, validated=False):
+    """The record of an optimum already built in ``folder`` for this request, or None: a manifest whose
+    ``optimize`` section names the heuristic design ``heuristic_id`` (the patient and options of the row: the
+    design id is their digest) and the optimiser settings a search would use now, read through the strict
+    reader, built complete from the same inputs (``cad.build.is_up_to_date``: the version, hardware, printer,
+    renders and the whole document), refused or forced as a new run would be. The search is deterministic, so
+    a rerun of a batch does not search again what it built (it would find the same optimum: issue 30); any
+    change of the request, the version or the files means a new search."""
+    from ..cad.build import is_up_to_date
+    from ..io.jsonio import read_json
+    from ..io.manifest import record_from_doc
+
+    settings = json.loads(json.dumps(buildable_settings().to_json()))  # as a manifest holds them (lists, not tuples)
+    for m in sorted(pathlib.Path(folder).glob("*/manifest.json")):
+        try:
+            doc = read_json("build manifest", m)
+            o = doc.get("optimize") if isinstance(doc, dict) else None
+            if not (isinstance(o, dict) and isinstance(o.get("heuristic"), dict)
+                    and o["heuristic"].get("design_id") == heuristic_id and o.get("settings") == settings
+                    and ("validation" in doc) == bool(validated)):
+                continue
+            rec = record_from_doc({k: v for k, v in doc.items() if k not in ("parts", "build")})
+        except ValueError:
+            continue
+        failed = [c.name for c in rec.checks if not c.passed]
+        if (failed and not force) or (doc.get("forced") or []) != failed or rec.design_id != m.parent.name:
+            continue
+        if is_up_to_date(rec, folder, bed, renders=renders):
+            return rec
+    return None
+
+
 def run_row(row: Row, out_root, bed=hw.DEFAULT_BED_MM, do_slice=False, do_validate=False, renders=True,
             force=False):
     """Design + parts (+ MuJoCo validation) of one row into ``out_root/<patient_id>/<design_id>/``;
@@ -277,9 +310,13 @@ def run_row(row: Row, out_root, bed=hw.DEFAULT_BED_MM, do_slice=False, do_valida
         folder = patient_folder(out_root, row.patient_id)
         if row.optimize:  # the optimum, with the heuristic beside it in the manifest (docs/optimize.md)
             from ..design import DesignOptions
-            from ..design.optimize import optimize_design, result_doc
+            from ..design.optimize import result_doc
 
-            res = optimize_buildable(row.spec, DesignOptions() if row.options is None else row.options)
+            options = DesignOptions() if row.options is None else row.options
+            prior = built_optimum(folder, build_design(row.spec, options).design_id, bed, renders, force, do_validate)
+            if prior is not None:  # this request's optimum, built complete from the same inputs: not searched again
+                return _summary(row, prior, folder / prior.design_id, "up to date")
+            res = optimize_buildable(row.spec, options)
             doc = dict(design_to_doc(res.optimum), optimize=result_doc(res))
         else:
             doc = design_to_doc(build_design(row.spec) if row.options is None else build_design(row.spec, row.options))
