@@ -198,8 +198,12 @@ def _cli(*args):
 
 
 def test_cli_optimize_json_is_strict_byte_identical_and_passes():
-    args = ("design", "--sex", "female", "--percentile", "50", "--optimize", "--json", "--grid-n", "9")
-    a, b = _cli(*args), _cli(*args)
+    """Two processes give the same bytes: the session's run of ``design --optimize --json`` (made once and read by the
+    browser, app and assembly tests too, tests/_cli_support.py) and a fresh one here."""
+    from _cli_support import cli as session_cli
+
+    args = ("design", "--sex", "female", "--percentile", "50", "--optimize", "--json")
+    a, b = session_cli(*args), _cli(*args)
     assert a.returncode == 0, a.stderr
     assert a.stdout == b.stdout
     doc = json.loads(a.stdout, parse_constant=lambda c: pytest.fail(f"non-strict JSON constant {c}"))
