@@ -134,6 +134,7 @@ def parts_screen(design):
     from ..cad.cable_screen import cable_screen
     from ..cad.parts import common as pc
     from ..cad.parts import fairlead as fl
+    from ..cad.parts import ring
 
     with geometry.no_solids():  # the builders' and the meter's layouts without solids (cad.parts.common.per_record)
         try:
@@ -147,6 +148,8 @@ def parts_screen(design):
             pts = fl.post_footprint(rec, a.platform_angle_about_pivot_deg)  # (the assembly's no_overlap check)
             if min(abs(float(q[1])) - b for q, b in zip(pts, boss)) < pc.bridge_width(rec) / 2 + 0.5:
                 out.add((a.cable, "platform"))
+        # no two anchor posts overlap (the assembly's no_overlap: both their platform holes are blamed)
+        out |= {(c, "platform") for c in ring.posts_meeting(rec)}
         # the cables clear the Turmell-Meter's base (under the base ring: the base hole is blamed)
         out |= {(c, "base") for c in cable_screen(rec)}
     for v in viol:

@@ -152,6 +152,28 @@ def base_ring_keepouts(rec, config):
     return out
 
 
+def post_plan(rec, a_deg):
+    """The plan of the anchor post whose cable hole is at angle a on its platform ring (ring frame): the hull of its
+    mouth's boss and its two bolts' bosses (:func:`post_footprint`)."""
+    c, b1, b2 = post_footprint(rec, a_deg)
+    bosses = [m3.CrossSection.circle(POST_BOSS_R, 32).translate(list(p)) for p in (b1, b2)]
+    return m3.CrossSection.batch_hull(bosses + [m3.CrossSection.circle(post_mouth_boss_r(rec), 64).translate(list(c))])
+
+
+def posts_meeting(rec):
+    """The cables whose anchor posts overlap another's on a platform ring (either configuration): plans (the posts
+    stand on the same ring top, the same height) sharing more than 0.01 mm2. The assembly's ``no_overlap``
+    finds it on the solids; the optimiser's parts screen asks it first (batch.parts_check)."""
+    out = set()
+    for config in CONFIGS:
+        plans = [(a.cable, post_plan(rec, ang)) for a, ang in zip(rec.anchors, post_angles(rec, config, "platform"))]
+        for i, (ca, pa) in enumerate(plans):
+            for cb, pb in plans[i + 1:]:
+                if (pa ^ pb).area() > 0.01:
+                    out |= {ca, cb}
+    return out
+
+
 def anchor_post(rec):
     """Anchor post (print 4): stands on the platform ring, two counterbored M4 bolts the fewest hole steps
     either side of its cable hole that keep 2 mm to its mouth (no turn about a single bolt); the cable runs
@@ -164,8 +186,7 @@ def anchor_post(rec):
     c, b1, b2 = post_footprint(rec, 0.0)
     h = s.post_h
     mouth = FL.post_mouth(rec)
-    bosses = [m3.CrossSection.circle(POST_BOSS_R, 32).translate(list(p)) for p in (b1, b2)]
-    solid = g.prism(m3.CrossSection.batch_hull(bosses + [m3.CrossSection.circle(post_mouth_boss_r(rec), 64).translate(list(c))]), h)
+    solid = g.prism(post_plan(rec, 0.0), h)
     solid = solid - FL.cavity(mouth, c, h)
     solid = solid - m3.Manifold.batch_boolean([g.cylinder(hw.M4.clearance_d / 2, h + 2, b, -1.0) for b in (b1, b2)], m3.OpType.Add)
     clamp = post_clamp_mm(rec)
