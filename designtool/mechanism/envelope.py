@@ -334,11 +334,11 @@ class EnvelopeResult:
 def hold_envelope(A, b_gravity, tc_nmm, st_nmm, t_min, t_max):
     """Required peak tension at every pose (A (P, 2, 4), gravity load b (P, 2)) and every corner of
     the therapy box; loads ``b = b_gravity + corner``. The peak is the closed form
-    (:func:`required_peak_tensions`, the zonotope gauge: 2 n ratios per load), the distribution the
-    least-squares one among the min-peak solutions (:func:`least_squares_min_peak`), so per-cable figures
-    (RMS) are defined; where that finds no point within rounding, the vertex solver's distribution
-    (:func:`min_peak_tensions`) is taken, solved for those poses only. Both distributions share one
-    factorization of A (:func:`_particular`)."""
+    (:func:`required_peak_tensions`, the zonotope gauge: 2 n ratios per load); the distribution is the
+    min-peak one read off the gauge's face (:func:`_face_distribution`: unique there, so it is the
+    least-squares one), and at the poses where cables are parallel (a family) the least-squares tie-break
+    (:func:`least_squares_min_peak`), or the vertex solver's (:func:`min_peak_tensions`) where rounding
+    leaves its polygon empty; so per-cable figures (RMS) are defined."""
     bg = np.asarray(b_gravity, float)
     C = corners(tc_nmm, st_nmm)
     A, b = _check_structure(A, bg[:, None, :] + C[None])
