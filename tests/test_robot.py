@@ -278,6 +278,9 @@ def test_sigterm_and_ctrl_c_stop_within_100_ms(rec, hw, long_doc, sig, name):
             finally:
                 t.cancel()  # never a SIGTERM after the handler is gone (it would end pytest)
                 t.join()
+        # the run must still be going when the signal comes (a fault first, e.g. a starved thread, ends it before:
+        # an AssertionError naming it, which rerun_if_starved may rerun, not an IndexError)
+        assert marks, f"the run ended before the {name} at 0.5 s: {res.status}: {res.message}"
         offs = [e.t_s for e in emu.events("torque") if e.value == 0 and e.t_s >= marks[0]]
     assert res.status == "stopped" and res.message == f"robot: stop requested: {name}"
     assert len(offs) == 4 and max(offs) - marks[0] <= STOP_LATENCY_S

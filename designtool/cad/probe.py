@@ -91,20 +91,21 @@ def inside_many(queries):
     item is probed once with the points of every query that names it (those in its box)."""
     pts = [np.asarray(p, float).reshape(-1, 3) for _, p in queries]
     out = [np.zeros(len(p), bool) for p in pts]
-    asked = {}  # id(item) -> (item, [query index])
-    for q, (items, _) in enumerate(queries):
-        for it in items:
-            asked.setdefault(id(it), (it, []))[1].append(q)
-    for it, qs in asked.values():
+    asked = {}  # id(item) -> (item, {id of the query's points: [query index]})
+    for q, (items, p) in enumerate(queries):
+        for it in items:  # queries that ask one item with the same point array (one per configuration): probed once
+            asked.setdefault(id(it), (it, {}))[1].setdefault(id(p), []).append(q)
+    for it, same in asked.values():
         lo, hi = np.asarray(it.bbox[0]), np.asarray(it.bbox[1])
-        sel = [(q, np.nonzero(np.all((pts[q] >= lo) & (pts[q] <= hi), axis=1))[0]) for q in qs]
-        sel = [(q, i) for q, i in sel if len(i)]
+        sel = [(qs, np.nonzero(np.all((pts[qs[0]] >= lo) & (pts[qs[0]] <= hi), axis=1))[0]) for qs in same.values()]
+        sel = [(qs, i) for qs, i in sel if len(i)]
         if not sel:
             continue
-        hit = probe_of(it).contains(np.concatenate([pts[q][i] for q, i in sel]))
+        hit = probe_of(it).contains(np.concatenate([pts[qs[0]][i] for qs, i in sel]))
         k = 0
-        for q, i in sel:
-            out[q][i] |= hit[k:k + len(i)]
+        for qs, i in sel:
+            for q in qs:
+                out[q][i] |= hit[k:k + len(i)]
             k += len(i)
     return out
 
