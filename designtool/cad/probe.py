@@ -88,7 +88,8 @@ def inside(items, pts):
 
 def inside_many(queries):
     """[(n_q,) bool] of each query (items, points): True where a point lies in one of its items. Each
-    item is probed once with the points of every query that names it (those in its box)."""
+    item is probed once with the points of every query that names it (those in its box; a point array that
+    several queries share, as the two configurations do, once)."""
     pts = [np.asarray(p, float).reshape(-1, 3) for _, p in queries]
     out = [np.zeros(len(p), bool) for p in pts]
     asked = {}  # id(item) -> (item, {id of the query's points: [query index]})
