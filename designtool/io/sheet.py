@@ -440,19 +440,21 @@ def sheet_pdf(markdown_text: str, folder=None) -> bytes:
     paragraphs, lists, tables, images; no HTML parser). Text in Latin-1 is set in the PDF's built-in
     Helvetica (no font file to read and embed); any other text in DejaVu Sans (from matplotlib's data,
     subset into the file)."""
-    from fpdf import FPDF, image_parsing
+    from fpdf import image_parsing
 
     # the renders are re-encoded by fpdf2 (decoded, rows padded, deflated): at zlib level 3 instead of the
     # default 6 the sheet takes about 20 % less CPU and its file is about 20 % larger (flat render backgrounds
     # deflate well at any level); fpdf2 reads the level from a module setting, restored on the way out
     level, image_parsing.SETTINGS.compression_level = image_parsing.SETTINGS.compression_level, IMAGE_ZLIB_LEVEL
     try:
-        return _sheet_pdf(FPDF, markdown_text, folder)
+        return _sheet_pdf(markdown_text, folder)
     finally:
         image_parsing.SETTINGS.compression_level = level
 
 
-def _sheet_pdf(FPDF, markdown_text, folder):
+def _sheet_pdf(markdown_text, folder):
+    from fpdf import FPDF
+
     pdf = FPDF(format="A4", unit="mm")
     pdf.set_creation_date(PDF_DATE)
     pdf.set_title(_title(markdown_text))

@@ -217,6 +217,7 @@ def _gauge(A, bb, t_min):
     return peak, x, ratios, flat
 
 
+@np.errstate(invalid="ignore")  # inf - inf at loads not held (masked at the end)
 def _face_distribution(A, x, ratios, flat, peak, t_min):
     """The min-peak distribution (P, K, n) where it is unique, read off the zonotope's face that bounds the
     gauge (module doc): the load ``x = A (T - t_min)`` lies on the face of ``s Z0`` with the largest ratio's
@@ -225,11 +226,6 @@ def _face_distribution(A, x, ratios, flat, peak, t_min):
     / |a_i|^2``. The distribution is the only one with that peak (hence the least-squares one) unless a cable
     is parallel to a_i (``w . a_j = 0``: a family of them). Returns (T, where it holds): not where some
     ``|a_i x a_j| <= 1e-9 |a_i| |a_j|`` (j != i), a normal is flat, the peak is not finite or a_i = 0."""
-    with np.errstate(invalid="ignore"):  # inf - inf at loads not held (masked below)
-        return _face(A, x, ratios, flat, peak, t_min)
-
-
-def _face(A, x, ratios, flat, peak, t_min):
     n = A.shape[2]
     a0, a1 = A[:, 0, :].T[:, :, None], A[:, 1, :].T[:, :, None]  # (n, P, 1)
     k = ratios.argmax(0)  # (P, K)
