@@ -121,7 +121,7 @@ def test_argparse_and_print_only_in_cli():
                 raise AssertionError(f"{p}:{node.lineno} calls sys.exit")
 
 
-HEAVY = ("trimesh", "manifold3d", "mujoco", "sympy")
+HEAVY = ("trimesh", "manifold3d", "mujoco", "sympy", "numba")
 
 
 @pytest.mark.parametrize("argv", [["--help"], ["build", "--help"], ["ankle"], ["robot", "run", "--help"]])

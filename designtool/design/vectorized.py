@@ -9,8 +9,7 @@ import warnings
 import numpy as np
 
 from ..core import _kernels, screws
-from ..core.geometry import segment_distance_from, segment_terms
-from ..mechanism import actuation as _actuation, envelope as _envelope, statics, synthesis
+from ..mechanism import actuation as _actuation, envelope as _envelope
 from ..patient.population import Patients
 
 _EXACT_POSES = 4096  # poses per batch of motor_capacity's exact tension distributions (memory: ~40 MB)
@@ -197,76 +196,35 @@ def kinematic_checks(w1, w2, q1, q2, P0, B, zp, rs, T1, T2, load=None, motor=Non
     """Per patient over the grid T1 x T2: force-closure share, non-antagonistic count, strokes,
     smallest length and clearance. Platform points move by ``g = exp(xi1 t1) exp(xi2 t2)``:
     ``p -> q1 + R1 (q2 - q1 + R2 (p - q2))``; the moment of a cable about joint j is the reciprocal
-    product ``$ o xi_j = omega_j . ((p - q_j) x f)`` (``f`` the unit cable direction). Arrays are
-    point-major, (point, patient, pose) per component, so that reductions over the four cables are
-    elementwise. ``motor`` (:func:`motor_spec`, with ``load``) adds ``motor_capacity`` (passed, peak torque
+    product ``$ o xi_j = omega_j . ((p - q_j) x f)`` (``f`` the unit cable direction). The body is the
+    compiled :func:`designtool.design.compiled.pose_checks` (patient by patient, pose by pose). ``motor`` (:func:`motor_spec`, with ``load``) adds ``motor_capacity`` (passed, peak torque
     demand N*m; :func:`motor_capacity`). ``load`` = (foot mass kg (m,), CoM at neutral (m, 3), gravity directions (m, 3), therapy
     corners (4, 2) N*mm, t_min N) adds the therapy envelope on the same structure matrix, gravity load
     ``xi_j o (F, c x F)`` of the moved CoM: the required peak tension over poses and corners and the
     largest finite one, by :func:`envelope.box_peak_tensions` (the closed form of the peak of
     :func:`envelope.min_peak_tensions`, same values to rounding)."""
-    m, g1, g2 = w1.shape[0], T1.size, T2.size
+    from . import compiled  # numba: imported by the commands that use it only
+
+    m, n, G = w1.shape[0], P0.shape[1], T1.size * T2.size
     R1 = screws.rodrigues(w1[:, None, :], T1[None, :])  # (m, g1, 3, 3)
     R2 = screws.rodrigues(w2[:, None, :], T2[None, :])
-    pm0 = np.stack([np.zeros(m), np.zeros(m), zp], -1)
-    extra = [] if load is None else [load[1][:, None]]
-    pts = np.concatenate([P0, pm0[:, None], *extra], 1).transpose(1, 0, 2) - q2[None]  # (5 or 6, m, 3)
-    k = pts.shape[0]
-    dq = q2 - q1
-    v2 = [sum(R2[None, :, :, i, j] * pts[:, :, None, j] for j in range(3)) + dq[None, :, None, i]
-          for i in range(3)]  # (k, m, g2)
-    X = [(sum(R1[None, :, :, None, i, j] * v2[j][:, :, None, :] for j in range(3))
-          + q1[None, :, None, None, i]).reshape(k, m, g1 * g2) for i in range(3)]
-    P = [x[:4] for x in X]  # (4, m, G)
-    PM = [x[4:5] for x in X]  # (1, m, G)
-    Bc = [B[:, :, i].T[:, :, None] for i in range(3)]  # (4, m, 1)
-    f = [Bc[i] - P[i] for i in range(3)]
-    L = np.sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2])  # (4, m, G)
-    fu = [fi / L for fi in f]
-
-    def moment(w, q):
-        a = [P[i] - q[i] for i in range(3)]
-        return (w[0] * (a[1] * fu[2] - a[2] * fu[1]) + w[1] * (a[2] * fu[0] - a[0] * fu[2])
-                + w[2] * (a[0] * fu[1] - a[1] * fu[0]))
-
-    m1 = moment([w1[None, :, i, None] for i in range(3)], [q1[None, :, i, None] for i in range(3)])
-    w2r = [np.repeat(sum(R1[:, :, i, j] * w2[:, j, None] for j in range(3)), g2, axis=1)[None] for i in range(3)]
-    q2r = [np.repeat(sum(R1[:, :, i, j] * dq[:, j, None] for j in range(3)) + q1[:, i, None], g2, axis=1)[None]
-           for i in range(3)]
-    m2 = moment(w2r, q2r)  # (4, m, G)
-    A = np.stack([m1, m2], 0).transpose(2, 3, 0, 1)  # (m, G, 2, 4)
-    fc = statics.force_closure_planar(A)  # (m, G)
-    # synthesis.antagonism per joint: some cable turns it each way by more than SINGULAR_TOL_MM (on the
-    # cable-major moments, the reductions over the four cables elementwise)
-    tol = synthesis.SINGULAR_TOL_MM
-    n_bad = sum((~(np.logical_or.reduce(mj >= tol, 0) & np.logical_or.reduce(mj <= -tol, 0))).sum(1) for mj in (m1, m2))
-    zero = np.zeros((1, m, 1))
-    q1b = [q1[None, :, i, None] for i in range(3)]
-    cable = segment_terms(Bc, P)  # the cables' own terms, once for both capsules
-    shank = segment_distance_from(Bc, *cable, (zero, zero, zero), q1b)
-    hind = segment_distance_from(Bc, *cable, q1b, PM)
-    near = np.minimum.reduce(np.minimum(shank, hind), axis=0)  # (m, G)
-    clear = (near - rs[:, None]).min(1)
-    stroke = np.maximum.reduce(L.max(2) - L.min(2), axis=0)
-    out = (fc.all(1), fc.mean(1), n_bad, stroke, L.min(2).min(0), clear)
+    f = lambda a: np.ascontiguousarray(a, dtype=float)  # noqa: E731
+    A, bg = np.empty((m, G, 2, n)), np.zeros((m, G, 2))
+    pose_peak, pose_finite = np.empty((m, G)), np.empty((m, G))
+    fc_all, fc_share, n_bad, stroke, lmin, clear = (np.empty(m, t) for t in (bool, float, np.int64, float, float, float))
+    if load is None:
+        mass, com, gdir, tc, st, t_min = np.zeros(m), np.zeros((m, 3)), np.zeros((m, 3)), 0.0, 0.0, 0.0
+    else:
+        mass, com, gdir, corners, t_min = load
+        tc, st = (float(v) for v in corners[0])
+    compiled.pose_checks(f(R1), f(R2), f(w1), f(w2), f(q1), f(q2), f(P0), f(B), f(zp), f(rs), load is not None,
+                          f(mass), f(com), f(np.broadcast_to(gdir, (m, 3))), tc, st, float(t_min),
+                          A, bg, pose_peak, pose_finite, fc_all, fc_share, n_bad, stroke, lmin, clear)
+    out = (fc_all, fc_share, n_bad, stroke, lmin, clear)
     if load is None:
         return out
-    mass, _, gdir, corners, t_min = load
-    F = [(mass * statics.GRAVITY_MM_S2 / 1000.0 * gdir[:, i])[:, None] for i in range(3)]  # (m, 1) N
-    c = [x[5] for x in X]  # (m, G) the moved CoM
-
-    def gravity_moment(w, q):  # xi o (F, c x F) = omega . ((c - q) x F)
-        a = [c[i] - q[i] for i in range(3)]
-        return (w[0] * (a[1] * F[2] - a[2] * F[1]) + w[1] * (a[2] * F[0] - a[0] * F[2])
-                + w[2] * (a[0] * F[1] - a[1] * F[0]))
-
-    bg = np.stack([gravity_moment([w1[:, i, None] for i in range(3)], [q1[:, i, None] for i in range(3)]),
-                   gravity_moment([x[0] for x in w2r], [x[0] for x in q2r])], -1)  # (m, G, 2)
-    tc, st = corners[0]
-    peak, pose_finite = _envelope.box_peak_tensions(A.reshape(-1, 2, 4), bg.reshape(-1, 2), tc, st, t_min)
-    finite = pose_finite.reshape(m, -1).max(1)
-    out = out + (peak.reshape(m, -1).max(1), np.where(np.isfinite(finite), finite, np.nan))
+    finite = pose_finite.max(1)
+    out = out + (pose_peak.max(1), np.where(np.isfinite(finite), finite, np.nan))
     if motor is None:
         return out
-    return out + motor_capacity(motor, A, bg, peak.reshape(m, -1), pose_finite.reshape(m, -1), corners, t_min,
-                                fc.all(1) & (n_bad == 0))
+    return out + motor_capacity(motor, A, bg, pose_peak, pose_finite, corners, t_min, fc_all & (n_bad == 0))

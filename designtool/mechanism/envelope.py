@@ -63,9 +63,9 @@ _CANDIDATES = [(S, st) for S in itertools.combinations(range(4), 3)
 _ROWS = np.array([S for S, _ in _CANDIDATES])  # (28, 3) cable indices
 _HIGH = np.array([st for _, st in _CANDIDATES], float)  # (28, 3) 1 = T_i = t, 0 = T_i = t_min
 _OTHER = np.array([next(i for i in range(4) if i not in S) for S, _ in _CANDIDATES])  # (28,) the free cable
-_DET_TOL = 1e-12
+DET_TOL = 1e-12
 _PAIRS = np.array(list(itertools.combinations(range(8), 2)))  # (28, 2) the edge lines meeting at a vertex
-_FEAS_TOL = 1e-9
+FEAS_TOL = 1e-9
 
 
 # the candidate tables in the layout of the solver (candidate-major, poses innermost): slot i of candidate c
@@ -125,7 +125,7 @@ def _vertex_solve(rank_ok, N, Tp, t_min):
     u1 = (c2[1] * c0[2] - c2[2] * c0[1], c2[2] * c0[0] - c2[0] * c0[2], c2[0] * c0[1] - c2[1] * c0[0])  # c2 x c0
     u2 = (c0[1] * c1[2] - c0[2] * c1[1], c0[2] * c1[0] - c0[0] * c1[2], c0[0] * c1[1] - c0[1] * c1[0])  # c0 x c1
     D = c0[0] * u0[0] + c0[1] * u0[1] + c0[2] * u0[2]
-    ok = (np.abs(D) > _DET_TOL) & rank_ok
+    ok = (np.abs(D) > DET_TOL) & rank_ok
     Ds = np.where(ok, D, 1.0)
     TpT = np.ascontiguousarray(Tp.transpose(2, 1, 0))  # (4, K, P)
     w = [[(u[i] / Ds) for i in range(3)] for u in (u0, u1, u2)]  # (28, P) each: (c1 x c2) / D, ...
@@ -140,7 +140,7 @@ def _vertex_solve(rank_ok, N, Tp, t_min):
         l0, l1, t = ((r[0] * wu[0] + r[1] * wu[1]) + r[2] * wu[2] for wu in w)
         # the three chosen cables sit at t_min or t by construction; check t >= t_min and the fourth cable
         To = (tp[_OTHER] + No0 * l0) + No1 * l1
-        tol = _FEAS_TOL * (np.abs(tp).max(0) + abs(t_min) + 1.0)  # (P,)
+        tol = FEAS_TOL * (np.abs(tp).max(0) + abs(t_min) + 1.0)  # (P,)
         lo = t_min - tol
         feas = (t >= lo) & (To >= lo) & (To <= t + tol)
         feas &= ok
@@ -171,7 +171,7 @@ def _zonotope(A):
         h_neg[i] += q
         h_pos[j] += q
         h_neg[j] += p
-    size = _DET_TOL * norm * scale  # (n, P)
+    size = DET_TOL * norm * scale  # (n, P)
     flat_pos, flat_neg = h_pos <= size, h_neg <= size  # also a zero column (u_i = 0)
     ih_pos = np.where(flat_pos, 0.0, 1.0 / np.where(flat_pos, 1.0, h_pos))
     ih_neg = np.where(flat_neg, 0.0, -1.0 / np.where(flat_neg, 1.0, h_neg))
@@ -209,7 +209,7 @@ def _gauge(A, bb, t_min):
     flat = (flat_pos | flat_neg).any(0)
     bad = np.flatnonzero(flat)
     if bad.size:  # a flat normal bounds nothing as s grows: held at every s (u . x <= 0) or at none
-        tol = _FEAS_TOL * norm[:, bad, None] * (np.abs(x[bad]).sum(-1) + abs(t_min) * scale[bad, None] + 1.0)
+        tol = FEAS_TOL * norm[:, bad, None] * (np.abs(x[bad]).sum(-1) + abs(t_min) * scale[bad, None] + 1.0)
         eb = e[:, bad]
         out = (flat_pos[:, bad, None] & (eb > tol)) | (flat_neg[:, bad, None] & (eb < -tol))
         s[bad] = np.where(out.any(0), np.inf, s[bad])
@@ -267,7 +267,7 @@ def box_peak_tensions(A, b_gravity, tc_nmm, st_nmm, t_min):
     s = np.maximum(np.maximum(hi * ih_pos, lo * ih_neg).max(0), 0.0)
     bad = np.flatnonzero((flat_pos | flat_neg).any(0))
     if bad.size:
-        tol = _FEAS_TOL * norm[:, bad] * (np.abs(x[bad]).sum(-1) + abs(t_min) * scale[bad] + 1.0 + rho[:, bad])
+        tol = FEAS_TOL * norm[:, bad] * (np.abs(x[bad]).sum(-1) + abs(t_min) * scale[bad] + 1.0 + rho[:, bad])
         out = (flat_pos[:, bad] & (hi[:, bad] > tol)) | (flat_neg[:, bad] & (lo[:, bad] < -tol))
         s[bad] = np.where(out.any(0), np.inf, s[bad])
     peak = np.where(rank_ok, t_min + s, np.inf)

@@ -235,7 +235,7 @@ print(json.dumps({"cpu": time.process_time() - c}))
 
 # the heavy stacks: parts (mesh, solids, PDF sheet), batch (Dask), physics, symbolic maths, schema, plots
 HEAVY = ("trimesh", "manifold3d", "fpdf", "mistune", "PIL", "dask", "distributed", "mujoco", "sympy", "jsonschema",
-         "matplotlib", "scipy")
+         "matplotlib", "scipy", "numba")
 COMMANDS = {  # command line -> heavy packages it may import (what it uses)
     "ankle --json": (),
     "design --json": ("scipy", "jsonschema"),  # the manifest read back through its schema (io.manifest.record_of)

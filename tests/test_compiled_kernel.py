@@ -1,0 +1,166 @@
+"""The compiled kernel of the population checks (``design.compiled.pose_checks`` behind
+``vectorized.kinematic_checks``, issue 32) against independent truth, pose by pose: the rotations of
+modern-robotics (``MatrixExp3``), the reciprocal products with numpy's cross product, force closure and the
+therapy box's required peak by scipy's LP (HiGHS), and the segment distance against a dense sampling of both
+segments. Real patients of the population (their axes and anchors, radial and twisted), and forged structures
+that reach the kernel's special cases: a cable through the shank, parallel cables (flat zonotope normals), a
+structure of rank one."""
+import numpy as np
+import modern_robotics as mr
+import pytest
+from scipy.optimize import linprog
+
+from designtool.core import geometry
+from designtool.design import vectorized
+from designtool.design import DesignOptions
+from designtool.mechanism import synthesis
+from designtool.patient import anthropometry, population
+from designtool.population import sizing
+
+T_MIN = 10.0
+
+
+def _lp_peak(A, b, t_min):
+    """min t such that A T = -b, t_min <= T_i <= t (HiGHS), inf where infeasible."""
+    n = A.shape[1]
+    c = np.r_[np.zeros(n), 1.0]
+    A_ub = np.c_[np.eye(n), -np.ones(n)]
+    res = linprog(c, A_ub=A_ub, b_ub=np.zeros(n), A_eq=np.c_[A, np.zeros(2)], b_eq=-b,
+                  bounds=[(t_min, None)] * n + [(None, None)], method="highs")
+    return res.x[-1] if res.status == 0 else np.inf
+
+
+def _lp_closure(A):
+    """Force closure by LP: rank 2 and some T >= 1 with A T = 0."""
+    if np.linalg.matrix_rank(A, tol=1e-9 * max(np.abs(A).max(), 1e-300)) < 2:
+        return False
+    n = A.shape[1]
+    res = linprog(np.zeros(n), A_eq=A, b_eq=np.zeros(2), bounds=[(1.0, None)] * n, method="highs")
+    return res.status == 0
+
+
+def _sampled_distance(p0, p1, q0, q1, k=401):
+    """Least distance of two segments by a dense sampling of both (an upper bound within the spacing)."""
+    u = np.linspace(0.0, 1.0, k)
+    P = p0 + u[:, None] * (p1 - p0)
+    Q = q0 + u[:, None] * (q1 - q0)
+    return np.sqrt(((P[:, None] - Q[None]) ** 2).sum(-1)).min()
+
+
+def _patients(n, seed, twist_deg=0.0):
+    p = population.load_population("us-adults").sample(n, seed)
+    prop = anthropometry.load_proportions()
+    w1, w2, q1, q2, zp = vectorized.patient_axes(p, prop)
+    size = sizing.PrintedSize.published()
+    P0, B = vectorized.anchors(w1, w2, q1, q2, zp, size.robot_platform_radius_mm, size.robot_base_radius_mm,
+                               size.snap_step_deg)
+    if twist_deg:  # each platform hole turned about the platform's pivot (twisted cables, +-d alternately)
+        piv = P0.mean(1, keepdims=True)
+        d = np.radians(twist_deg) * np.array([1, -1, 1, -1])[None, :]
+        x, y = P0[..., 0] - piv[..., 0], P0[..., 1] - piv[..., 1]
+        P0 = P0.copy()
+        P0[..., 0] = piv[..., 0] + np.cos(d) * x - np.sin(d) * y
+        P0[..., 1] = piv[..., 1] + np.sin(d) * x + np.cos(d) * y
+    opts = DesignOptions()
+    load = sizing.patient_loads(p, prop, zp, opts)
+    return p, (w1, w2, q1, q2, P0, B, zp, p.foot_width_mm / 2.0), load
+
+
+def _reference(w1, w2, q1, q2, P0, B, zp, rs, T1, T2, load):
+    """Per patient the kernel's outputs, pose by pose with modern-robotics and the LPs."""
+    mass, com, gdir, corners, t_min = load
+    out = []
+    for k in range(w1.shape[0]):
+        L, fc, bad, near, peaks, finite = [], [], 0, np.inf, [], []
+        for t1 in T1:
+            R1 = mr.MatrixExp3(mr.VecToso3(w1[k] * t1))
+            for t2 in T2:
+                R2 = mr.MatrixExp3(mr.VecToso3(w2[k] * t2))
+                move = lambda p: q1[k] + R1 @ (q2[k] - q1[k] + R2 @ (p - q2[k]))  # noqa: E731
+                X = np.array([move(p) for p in P0[k]])
+                pm = move(np.array([0.0, 0.0, zp[k]]))
+                w2m, q2m = R1 @ w2[k], move(q2[k])
+                f = B[k] - X
+                L.append(np.linalg.norm(f, axis=1))
+                fu = f / L[-1][:, None]
+                A = np.array([[w1[k] @ np.cross(x - q1[k], u) for x, u in zip(X, fu)],
+                              [w2m @ np.cross(x - q2m, u) for x, u in zip(X, fu)]])
+                fc.append(_lp_closure(A))
+                tol = synthesis.SINGULAR_TOL_MM
+                bad += sum(not ((row >= tol).any() and (row <= -tol).any()) for row in A)
+                for i in range(4):
+                    near = min(near, geometry.segment_distance(B[k, i], X[i], np.zeros(3), q1[k]),
+                               geometry.segment_distance(B[k, i], X[i], q1[k], pm))
+                F = mass[k] * 9.81 * gdir[k]
+                c = move(com[k])
+                bg = np.array([w1[k] @ np.cross(c - q1[k], F), w2m @ np.cross(c - q2m, F)])
+                pc = [_lp_peak(A, bg + corner, t_min) for corner in corners]
+                peaks.append(max(pc))
+                fin = [v for v in pc if np.isfinite(v)]
+                finite.append(max(fin) if fin else -np.inf)
+        L = np.array(L)
+        out.append(dict(fc_all=all(fc), fc_share=np.mean(fc), n_bad=bad, stroke=(L.max(0) - L.min(0)).max(),
+                        lmin=L.min(), clear=near - rs[k], peak=max(peaks), finite=max(finite)))
+    return out
+
+
+@pytest.mark.parametrize("twist_deg", [0.0, 12.0])
+def test_kernel_equals_modern_robotics_and_the_lps_on_real_patients(twist_deg):
+    p, geo, load = _patients(6, 3, twist_deg)
+    T1 = np.radians(np.linspace(-30.0, 20.0, 3))
+    T2 = np.radians(np.linspace(-20.0, 20.0, 3))
+    got = vectorized.kinematic_checks(*geo, T1, T2, load)
+    ref = _reference(*geo, T1, T2, load)
+    names = ("fc_all", "fc_share", "n_bad", "stroke", "lmin", "clear", "peak", "finite")
+    for k, r in enumerate(ref):
+        for j, name in enumerate(names):
+            v, want = float(got[j][k]), float(r[name])
+            if name == "finite" and not np.isfinite(want):
+                assert np.isnan(v), (k, name)
+            elif np.isinf(want):
+                assert v == want, (k, name, v)
+            else:
+                assert v == pytest.approx(want, rel=1e-6, abs=1e-6), (k, name, v, want)
+
+
+def test_kernel_special_cases_cable_through_the_shank_parallel_cables_rank_one():
+    p, (w1, w2, q1, q2, P0, B, zp, rs), load = _patients(3, 5)
+    T1 = T2 = np.zeros(1)
+    P0, B = P0.copy(), B.copy()
+    # patient 0: cable 1's base anchor moved onto the shank axis above the ankle (the cable runs through it)
+    B[0, 0] = 0.5 * q1[0] + np.array([0.0, 0.0, 20.0])
+    # patient 1: cable 3 on cable 1 (equal columns of A: flat normals of the zonotope)
+    P0[1, 2], B[1, 2] = P0[1, 0], B[1, 0]
+    # patient 2: the four cables on one line (A of rank one: nothing is held)
+    P0[2, :], B[2, :] = P0[2, 0], B[2, 0]
+    geo = (w1, w2, q1, q2, P0, B, zp, rs)
+    got = vectorized.kinematic_checks(*geo, T1, T2, load)
+    ref = _reference(*geo, T1, T2, load)
+    # the cable through the shank: distance 0 (the sampled bound agrees), so the clearance is -rs
+    d = _sampled_distance(B[0, 0], P0[0, 0], np.zeros(3), q1[0])
+    assert d < 0.5 and got[5][0] == pytest.approx(-rs[0], abs=1e-9)
+    for k, r in enumerate(ref):
+        assert bool(got[0][k]) == r["fc_all"], k
+        assert int(got[2][k]) == r["n_bad"], k
+        want, v = r["peak"], float(got[6][k])
+        assert (v == want) if np.isinf(want) else v == pytest.approx(want, rel=1e-6), (k, v, want)
+
+
+def test_kernel_segment_distance_against_dense_sampling():
+    """The capsule distance the clearance is made of, on random segments (crossing the capsules, beyond their
+    ends): equal to the numpy home (``core.geometry.segment_distance``) and within the spacing of a dense
+    sampling of both segments, never above it."""
+    rng = np.random.default_rng(7)
+    p, (w1, w2, q1, q2, P0, B, zp, rs), load = _patients(60, 11)
+    T1 = T2 = np.zeros(1)
+    B = B + rng.normal(0.0, 60.0, B.shape)  # scattered round the shank and the hindfoot: cables cross the
+    P0 = P0 + rng.normal(0.0, 60.0, P0.shape)  # capsules and pass beyond their ends
+    got = vectorized.kinematic_checks(w1, w2, q1, q2, P0, B, zp, rs, T1, T2)[5] + rs
+    for k in range(60):
+        pm = np.array([0.0, 0.0, zp[k]])
+        home = min(min(geometry.segment_distance(B[k, i], P0[k, i], np.zeros(3), q1[k]),
+                       geometry.segment_distance(B[k, i], P0[k, i], q1[k], pm)) for i in range(4))
+        want = min(min(_sampled_distance(B[k, i], P0[k, i], np.zeros(3), q1[k]),
+                       _sampled_distance(B[k, i], P0[k, i], q1[k], pm)) for i in range(4))
+        assert got[k] == pytest.approx(float(home), rel=1e-12, abs=1e-9), (k, got[k], home)
+        assert want - 1.0 <= got[k] <= want + 1e-9, (k, got[k], want)  # within the samples' spacing
