@@ -164,3 +164,49 @@ def test_kernel_segment_distance_against_dense_sampling():
                        _sampled_distance(B[k, i], P0[k, i], q1[k], pm)) for i in range(4))
         assert got[k] == pytest.approx(float(home), rel=1e-12, abs=1e-9), (k, got[k], home)
         assert want - 1.0 <= got[k] <= want + 1e-9, (k, got[k], want)  # within the samples' spacing
+
+
+def _columns_with_gap(rng, n, gap):
+    """n unit-ish columns whose largest angular gap is ``gap`` (rad), at a random turn and random lengths."""
+    rest = np.sort(rng.uniform(0.0, 2 * np.pi - gap, n - 2))
+    ang = np.r_[0.0, rest, 2 * np.pi - gap] + rng.uniform(0, 2 * np.pi)
+    r = rng.uniform(0.5, 80.0, n)
+    return np.array([r * np.cos(ang), r * np.sin(ang)])
+
+
+def test_kernel_force_closure_verdict_is_the_homes_at_its_edges():
+    """The compiled force closure (decided by cross and dot products away from the tolerance, by the angles
+    near it) gives ``statics.force_closure_planar``'s verdict on random structures and at its edges: largest
+    gaps within 1e-12..1e-5 rad of pi - 1e-9 either side, exactly opposite and parallel columns, zero columns and
+    columns at the tolerance's length."""
+    from designtool.design import compiled
+    from designtool.mechanism import statics
+
+    rng = np.random.default_rng(3)
+    cases = []
+    for n in (3, 4, 5, 6):
+        cases += [rng.normal(0, 30, (2, n)) for _ in range(400)]
+        for d in (1e-12, 1e-10, 3e-9, 1e-7, 1e-6, 2e-6, 1e-5, 1e-3):
+            for sign in (-1, 1):
+                cases += [_columns_with_gap(rng, n, np.pi - 1e-9 + sign * d) for _ in range(20)]
+        for _ in range(50):
+            A = rng.normal(0, 30, (2, n))
+            A[:, 1] = -A[:, 0] * rng.uniform(0.1, 3)  # exactly opposite
+            cases.append(A.copy())
+            A[:, 2 % n] = A[:, 0] * 2.0  # parallel
+            cases.append(A.copy())
+            B = A.copy()
+            B[:, 0] = 0.0  # a zero column
+            cases.append(B)
+            B = A.copy()
+            B[:, 0] = B[:, 0] / np.hypot(*B[:, 0]) * rng.choice([0.5e-9, 1e-9, 1.5e-9, 2e-9, 2.5e-9])
+            cases.append(B)
+    for A in cases:
+        n = A.shape[1]
+        want = bool(statics.force_closure_planar(A[None])[0])
+        got = compiled._force_closure(np.ascontiguousarray(A[0]), np.ascontiguousarray(A[1]), np.empty(n), np.empty(n))
+        assert got == want, A
+    # both verdicts occur at the edges (the cases reach the tolerance from either side)
+    edge = [bool(statics.force_closure_planar(_columns_with_gap(np.random.default_rng(k), 4, np.pi - 1e-9 + s * 1e-12)[None])[0])
+            for k, s in enumerate((-1, 1) * 10)]
+    assert any(edge) and not all(edge)

@@ -29,17 +29,16 @@ _DET = _envelope.DET_TOL
 _FEAS = _envelope.FEAS_TOL
 _SING = synthesis.SINGULAR_TOL_MM
 _FC_TOL = 1e-9  # statics.force_closure_planar's default tol
+_FC_CLEAR = 1e-6  # |sin| of an angle this close to pi or 0 leaves a pair of columns to the angles (_force_closure)
 _GRAV = statics.GRAVITY_MM_S2
 
 
-@numba.njit(cache=True, nogil=True)
-def _segment_distance_sq(p0x, p0y, p0z, d1x, d1y, d1z, a, q0x, q0y, q0z, q1x, q1y, q1z):
-    """The square of core.geometry.segment_distance_from for one pair of segments (the same clamps, in the same
-    order; the least distance is the root of the least square: one root per patient)."""
-    d2x, d2y, d2z = q1x - q0x, q1y - q0y, q1z - q0z
-    rx, ry, rz = p0x - q0x, p0y - q0y, p0z - q0z
-    e = d2x * d2x + d2y * d2y + d2z * d2z
-    f = d2x * rx + d2y * ry + d2z * rz
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _segment_distance_sq(p0x, p0y, p0z, d1x, d1y, d1z, a, q0x, q0y, q0z, d2x, d2y, d2z, e, rx, ry, rz, f):
+    """The square of core.geometry.segment_distance_from for one pair of segments ``p0 + s d1``, ``q0 + t d2``
+    (the same clamps, in the same order; the least distance is the root of the least square), with the terms of
+    the second segment and of ``r = p0 - q0`` given: ``e = d2 . d2``, ``f = d2 . r`` (what a cable shares with
+    other poses or cables is computed once)."""
     c = d1x * rx + d1y * ry + d1z * rz
     b = d1x * d2x + d1y * d2y + d1z * d2z
     ae = a * e
@@ -49,14 +48,10 @@ def _segment_distance_sq(p0x, p0y, p0z, d1x, d1y, d1z, a, q0x, q0y, q0z, q1x, q1
     a1 = a if seg else 1.0
     s = min(max((b * f - c * e) / den, 0.0), 1.0) if (den > eps * max(ae, eps)) and seg else 0.0
     t = (b * s + f) / e if e > eps else 0.0
-    s_t0 = min(max(-c / a1, 0.0), 1.0) if seg else 0.0
-    s_t1 = min(max((b - c) / a1, 0.0), 1.0) if seg else 0.0
-    if not e > eps:
-        s = s_t0
-    if t < 0:
-        s = s_t0
+    if not e > eps or t < 0:  # q a point, or the closest point before q0: s from q0 (Ericson 5.1.9)
+        s = min(max(-c / a1, 0.0), 1.0) if seg else 0.0
     elif t > 1:
-        s = s_t1
+        s = min(max((b - c) / a1, 0.0), 1.0) if seg else 0.0
     t = min(max(t, 0.0), 1.0)
     dx = p0x + s * d1x - (q0x + t * d2x)
     dy = p0y + s * d1y - (q0y + t * d2y)
@@ -64,14 +59,42 @@ def _segment_distance_sq(p0x, p0y, p0z, d1x, d1y, d1z, a, q0x, q0y, q0z, q1x, q1
     return dx * dx + dy * dy + dz * dz
 
 
-@numba.njit(cache=True, nogil=True)
-def _force_closure(a0, a1, ang):
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _force_closure(a0, a1, ang, nrm):
     """statics.force_closure_planar of one pose: every column nonzero, the largest angular gap < pi - tol
-    (``ang``: scratch of the columns' count)."""
+    (``ang``, ``nrm``: scratch of the columns' count; the squares of the norms, hypot only within a factor 2 of tol).
+
+    Decided first without angles: the gap after column i is >= pi - tol iff no column lies in the open arc
+    (0, pi - tol) counter-clockwise of it; a column j is in it for sure when ``a_i x a_j > 0`` and either
+    ``a_i . a_j > 0`` or ``a_i x a_j > FC_CLEAR |a_i| |a_j|`` (at most pi - 1e-6 away), out of it for sure when
+    ``a_i x a_j <= 0`` and not near-opposite. A near-opposite pair (``a_i . a_j <= 0`` and
+    ``|a_i x a_j| <= FC_CLEAR |a_i| |a_j|``: within about 1e-6 rad of pi, where the tolerance decides) sends the
+    pose to the angles, as the home computes them; the same verdict either way (tests/test_compiled_kernel.py)."""
     n = a0.size
     for i in range(n):
-        if not math.hypot(a0[i], a1[i]) > _FC_TOL:
+        nrm[i] = a0[i] * a0[i] + a1[i] * a1[i]  # |a_i|^2: hypot (the home's) only near the tolerance
+        if not nrm[i] > 4.0 * _FC_TOL * _FC_TOL and not math.hypot(a0[i], a1[i]) > _FC_TOL:
             return False
+    for i in range(n):
+        ang[i] = 0.0  # 1 where some column lies in the arc after column i (the angles' scratch, reused below)
+    near_opposite = False
+    for i in range(n):
+        for j in range(i + 1, n):
+            cr = a0[i] * a1[j] - a1[i] * a0[j]  # a_i x a_j = -(a_j x a_i)
+            dt = a0[i] * a0[j] + a1[i] * a1[j]
+            far = cr * cr > _FC_CLEAR * _FC_CLEAR * nrm[i] * nrm[j]  # |a_i x a_j| > FC_CLEAR |a_i| |a_j|
+            if dt <= 0.0 and not far:
+                near_opposite = True
+            elif cr > 0.0:
+                ang[i] = 1.0
+            elif cr < 0.0:
+                ang[j] = 1.0
+    if not near_opposite:
+        for i in range(n):
+            if ang[i] == 0.0:
+                return False  # a gap of more than pi - tol after column i
+        return True
+    for i in range(n):
         v = math.atan2(a1[i], a0[i])
         j = i  # insertion sort (the same sorted angles as np.sort)
         while j > 0 and ang[j - 1] > v:
@@ -84,7 +107,7 @@ def _force_closure(a0, a1, ang):
     return gap < math.pi - _FC_TOL
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _zonotope(a0, a1, ih_pos, ih_neg, flat_pos, flat_neg, norm, hp, hn):
     """envelope._zonotope of one pose into the given arrays (hp, hn: scratch); returns (sum |a_j|, rank test,
     some flat normal)."""
@@ -123,7 +146,7 @@ def _zonotope(a0, a1, ih_pos, ih_neg, flat_pos, flat_neg, norm, hp, hn):
     return scale, lam_min > 1e-18 * max(lam_max, 1e-300), flat
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _gauge(a0, a1, x0, x1, rho_tc, rho_st, t_min, ih_pos, ih_neg, flat_pos, flat_neg, norm, scale, rank_ok, flat):
     """The peak ``t_min + s`` of the load ``x = -b - t_min A 1`` over a box of half widths (rho_tc, rho_st)
     (0, 0: one load): envelope.box_peak_tensions / _gauge of one pose; inf where not held or rank < 2."""
@@ -144,12 +167,12 @@ def _gauge(a0, a1, x0, x1, rho_tc, rho_st, t_min, ih_pos, ih_neg, flat_pos, flat
     return t_min + s
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, error_model="numpy")
 def pose_checks(R1, R2, w1, w2, q1, q2, P0, B, zp, rs, load, mass, com, gdir, tc, st, t_min,
-                A, bg, pose_peak, pose_finite, fc_all, fc_share, n_bad, stroke, lmin, clear):
+                A, bg, pose_peak, pose_finite, pose_arm, fc_all, fc_share, n_bad, stroke, lmin, clear):
     """The body of vectorized.kinematic_checks: patients (m,), R1 (m, g1, 3, 3), R2 (m, g2, 3, 3), P0 and B
-    (m, n, 3); writes per pose A (m, G, 2, n), bg (m, G, 2), the box's peak and largest finite corner peak (m, G)
-    where ``load`` (the corners' half widths tc, st N*mm), and per patient the checks' values."""
+    (m, n, 3); writes per pose A (m, G, 2, n), its largest |entry| (m, G), bg (m, G, 2), the box's peak and largest
+    finite corner peak (m, G) where ``load`` (the corners' half widths tc, st N*mm), and per patient the checks' values."""
     m, g1, g2, n = R1.shape[0], R1.shape[1], R2.shape[1], P0.shape[1]
     G = g1 * g2
     pts = np.empty((n + 2, 3))
@@ -159,7 +182,8 @@ def pose_checks(R1, R2, w1, w2, q1, q2, P0, B, zp, rs, load, mass, com, gdir, tc
     a0 = np.empty(n)
     a1 = np.empty(n)
     ih_pos, ih_neg, norm, hp, hn, ang = np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n)
-    w2r, q2r = np.empty(3), np.empty(3)
+    w2r, q2r, nrm = np.empty(3), np.empty(3), np.empty(n)
+    r_sh, r_hf, f_sh = np.empty((n, 3)), np.empty((n, 3)), np.empty(n)
     flat_pos, flat_neg = np.empty(n, np.bool_), np.empty(n, np.bool_)
     rtc, rst = abs(tc), abs(st)
     for k in range(m):
@@ -179,6 +203,12 @@ def pose_checks(R1, R2, w1, w2, q1, q2, P0, B, zp, rs, load, mass, com, gdir, tc
                 for i in range(3):
                     v2[i2, p, i] = (R2[k, i2, i, 0] * pts[p, 0] + R2[k, i2, i, 1] * pts[p, 1]
                                     + R2[k, i2, i, 2] * pts[p, 2]) + (q2[k, i] - q1[k, i])
+        e_sh = q1[k, 0] * q1[k, 0] + q1[k, 1] * q1[k, 1] + q1[k, 2] * q1[k, 2]
+        for i in range(n):
+            for c in range(3):
+                r_sh[i, c] = B[k, i, c] - 0.0
+                r_hf[i, c] = B[k, i, c] - q1[k, c]
+            f_sh[i] = q1[k, 0] * r_sh[i, 0] + q1[k, 1] * r_sh[i, 1] + q1[k, 2] * r_sh[i, 2]
         n_fc = 0
         bad = 0
         near = np.inf
@@ -195,6 +225,9 @@ def pose_checks(R1, R2, w1, w2, q1, q2, P0, B, zp, rs, load, mass, com, gdir, tc
                         X[p, i] = (R1[k, i1, i, 0] * v2[i2, p, 0] + R1[k, i1, i, 1] * v2[i2, p, 1]
                                    + R1[k, i1, i, 2] * v2[i2, p, 2]) + q1[k, i]
                 pos1 = neg1 = pos2 = neg2 = False
+                arm = 0.0
+                hx, hy, hz = X[n, 0] - q1[k, 0], X[n, 1] - q1[k, 1], X[n, 2] - q1[k, 2]
+                e_hf = hx * hx + hy * hy + hz * hz
                 for i in range(n):
                     fx, fy, fz = B[k, i, 0] - X[i, 0], B[k, i, 1] - X[i, 1], B[k, i, 2] - X[i, 2]
                     li = math.sqrt(fx * fx + fy * fy + fz * fz)
@@ -207,6 +240,7 @@ def pose_checks(R1, R2, w1, w2, q1, q2, P0, B, zp, rs, load, mass, com, gdir, tc
                     m2 = w2r[0] * (ay * fz - az * fy) + w2r[1] * (az * fx - ax * fz) + w2r[2] * (ax * fy - ay * fx)
                     a0[i], a1[i] = m1, m2
                     A[k, gp, 0, i], A[k, gp, 1, i] = m1, m2
+                    arm = max(arm, max(abs(m1), abs(m2)))
                     pos1 = pos1 or m1 >= _SING
                     neg1 = neg1 or m1 <= -_SING
                     pos2 = pos2 or m2 >= _SING
@@ -214,12 +248,17 @@ def pose_checks(R1, R2, w1, w2, q1, q2, P0, B, zp, rs, load, mass, com, gdir, tc
                     # the cable against the shank capsule (origin - q1) and the hindfoot's (q1 - moved pivot)
                     dx, dy, dz = X[i, 0] - B[k, i, 0], X[i, 1] - B[k, i, 1], X[i, 2] - B[k, i, 2]
                     aa = dx * dx + dy * dy + dz * dz
+                    # the shank's terms (the origin to q1) are the patient's, the hindfoot's (q1 to the moved pivot) the pose's
                     near = min(near, _segment_distance_sq(B[k, i, 0], B[k, i, 1], B[k, i, 2], dx, dy, dz, aa,
-                                                       0.0, 0.0, 0.0, q1[k, 0], q1[k, 1], q1[k, 2]))
+                                                          0.0, 0.0, 0.0, q1[k, 0], q1[k, 1], q1[k, 2], e_sh,
+                                                          r_sh[i, 0], r_sh[i, 1], r_sh[i, 2], f_sh[i]))
+                    rx, ry, rz = r_hf[i, 0], r_hf[i, 1], r_hf[i, 2]
                     near = min(near, _segment_distance_sq(B[k, i, 0], B[k, i, 1], B[k, i, 2], dx, dy, dz, aa,
-                                                       q1[k, 0], q1[k, 1], q1[k, 2], X[n, 0], X[n, 1], X[n, 2]))
+                                                          q1[k, 0], q1[k, 1], q1[k, 2], hx, hy, hz, e_hf,
+                                                          rx, ry, rz, hx * rx + hy * ry + hz * rz))
                 bad += (not (pos1 and neg1)) + (not (pos2 and neg2))
-                if _force_closure(a0, a1, ang):
+                pose_arm[k, gp] = arm
+                if _force_closure(a0, a1, ang, nrm):
                     n_fc += 1
                 if load:
                     # gravity xi_j o (F, c x F) = omega_j . ((c - q_j) x F) of the moved CoM
@@ -263,3 +302,34 @@ def pose_checks(R1, R2, w1, w2, q1, q2, P0, B, zp, rs, load, mass, com, gdir, tc
             lo_k = min(lo_k, lo_i)
         stroke[k] = st_k
         lmin[k] = lo_k
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def corner_mean_squares(A, bg, corners, t_min, out):
+    """``q^2`` of vectorized.motor_capacity per patient (A (m, G, 2, n), bg (m, G, 2), corners (K, 2) N*mm): the
+    mean over the corners of the mean over the poses of each corner's required peak squared, 0 where a corner is
+    not held (envelope.required_peak_tensions of ``bg + corner``, the corners on one zonotope per pose)."""
+    m, G, n, K = A.shape[0], A.shape[1], A.shape[3], corners.shape[0]
+    a0, a1 = np.empty(n), np.empty(n)
+    ih_pos, ih_neg, norm, hp, hn = np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+    flat_pos, flat_neg = np.empty(n, np.bool_), np.empty(n, np.bool_)
+    acc = np.empty(K)
+    for k in range(m):
+        acc[:] = 0.0
+        for gp in range(G):
+            s0 = s1 = 0.0
+            for i in range(n):
+                a0[i], a1[i] = A[k, gp, 0, i], A[k, gp, 1, i]
+                s0 += a0[i]
+                s1 += a1[i]
+            scale, rank_ok, flat = _zonotope(a0, a1, ih_pos, ih_neg, flat_pos, flat_neg, norm, hp, hn)
+            for c in range(K):
+                pc = _gauge(a0, a1, -(bg[k, gp, 0] + corners[c, 0]) - t_min * s0,
+                            -(bg[k, gp, 1] + corners[c, 1]) - t_min * s1, 0.0, 0.0, t_min, ih_pos, ih_neg,
+                            flat_pos, flat_neg, norm, scale, rank_ok, flat)
+                if math.isfinite(pc):
+                    acc[c] += pc * pc
+        q2 = 0.0
+        for c in range(K):
+            q2 += acc[c] / G / K
+        out[k] = q2

@@ -134,7 +134,7 @@ def _capped(spec, cap, fin, rms_n):
         return (cap >= tr) & fin & np.isfinite(tr)
 
 
-def motor_capacity(spec, A, bg, pose_peak, pose_finite, corners, t_min, geometric_ok=None):
+def motor_capacity(spec, A, bg, pose_peak, pose_finite, corners, t_min, geometric_ok=None, pose_arm=None):
     """(passed, peak torque N*m) per patient; A (m, G, 2, 4), bg (m, G, 2), pose_peak / pose_finite (m, G) over
     the box (required and largest finite). Where every pose is held, the largest per-cable RMS lies between
     max(t_min, q / 2) and q, q^2 the mean over poses and corners of each corner's peak t*^2 (a tension is at
@@ -147,7 +147,7 @@ def motor_capacity(spec, A, bg, pose_peak, pose_finite, corners, t_min, geometri
     held = np.isfinite(pose_peak).all(1)
     fmax = pose_finite.max(1)
     pk = np.where(np.isfinite(fmax), fmax, np.nan)  # the largest tension of any held pose and corner
-    pose_arm = np.abs(A).max(axis=(2, 3))  # (m, G)
+    pose_arm = np.abs(A).max(axis=(2, 3)) if pose_arm is None else pose_arm  # (m, G) the largest |moment arm|
     arm = pose_arm.max(1)
     pose_t = np.where(np.isfinite(pose_finite), pose_finite, np.nan)  # a pose held at no corner: the peak stands for it
     q = np.sqrt(np.mean(np.where(held[:, None], pose_peak, 0.0) ** 2, 1))  # the poses' peaks: a looser upper end
@@ -157,13 +157,11 @@ def motor_capacity(spec, A, bg, pose_peak, pose_finite, corners, t_min, geometri
     # speed rules pass and its rated torque covers t_min, the least RMS): elsewhere every bound's verdict is False
     rest = np.flatnonzero(held & ~first & _capped(spec, cap, fin, np.full(m, float(t_min))))
     if rest.size:
-        q2 = np.zeros(rest.size)
-        Af, bf = A[rest].reshape(-1, 2, 4), bg[rest].reshape(-1, 2)
+        from . import compiled
+
         # each corner's closed-form peak (the load shifted to the corner), the four on one zonotope per pose
-        pcs = _envelope.required_peak_tensions(Af, bf[:, None, :] + np.asarray(corners)[None], t_min)  # (P, 4)
-        for k in range(len(corners)):
-            pc = pcs[:, k]
-            q2 += np.mean(np.where(np.isfinite(pc), pc, 0.0).reshape(rest.size, G) ** 2, 1) / len(corners)
+        q2 = np.empty(rest.size)
+        compiled.corner_mean_squares(A[rest], bg[rest], np.ascontiguousarray(corners, dtype=float), float(t_min), q2)
         q[rest] = np.sqrt(q2)
     q_hi = np.where(held, q, pk)  # a pose not held: its held corners' tensions are at most the largest
     hi = _capped(spec, cap, fin, q_hi)
@@ -210,7 +208,7 @@ def kinematic_checks(w1, w2, q1, q2, P0, B, zp, rs, T1, T2, load=None, motor=Non
     R2 = screws.rodrigues(w2[:, None, :], T2[None, :])
     f = lambda a: np.ascontiguousarray(a, dtype=float)  # noqa: E731
     A, bg = np.empty((m, G, 2, n)), np.zeros((m, G, 2))
-    pose_peak, pose_finite = np.empty((m, G)), np.empty((m, G))
+    pose_peak, pose_finite, pose_arm = np.empty((m, G)), np.empty((m, G)), np.empty((m, G))
     fc_all, fc_share, n_bad, stroke, lmin, clear = (np.empty(m, t) for t in (bool, float, np.int64, float, float, float))
     if load is None:
         mass, com, gdir, tc, st, t_min = np.zeros(m), np.zeros((m, 3)), np.zeros((m, 3)), 0.0, 0.0, 0.0
@@ -219,7 +217,7 @@ def kinematic_checks(w1, w2, q1, q2, P0, B, zp, rs, T1, T2, load=None, motor=Non
         tc, st = (float(v) for v in corners[0])
     compiled.pose_checks(f(R1), f(R2), f(w1), f(w2), f(q1), f(q2), f(P0), f(B), f(zp), f(rs), load is not None,
                           f(mass), f(com), f(np.broadcast_to(gdir, (m, 3))), tc, st, float(t_min),
-                          A, bg, pose_peak, pose_finite, fc_all, fc_share, n_bad, stroke, lmin, clear)
+                          A, bg, pose_peak, pose_finite, pose_arm, fc_all, fc_share, n_bad, stroke, lmin, clear)
     out = (fc_all, fc_share, n_bad, stroke, lmin, clear)
     if load is None:
         return out
@@ -227,4 +225,4 @@ def kinematic_checks(w1, w2, q1, q2, P0, B, zp, rs, T1, T2, load=None, motor=Non
     out = out + (pose_peak.max(1), np.where(np.isfinite(finite), finite, np.nan))
     if motor is None:
         return out
-    return out + motor_capacity(motor, A, bg, pose_peak, pose_finite, corners, t_min, fc_all & (n_bad == 0))
+    return out + motor_capacity(motor, A, bg, pose_peak, pose_finite, corners, t_min, fc_all & (n_bad == 0), pose_arm)
