@@ -156,13 +156,13 @@ def motor_capacity(spec, A, bg, pose_peak, pose_finite, corners, t_min, geometri
     # each corner's own peak only where the looser end does not decide and some motor could still fit (its peak and
     # speed rules pass and its rated torque covers t_min, the least RMS): elsewhere every bound's verdict is False
     rest = np.flatnonzero(held & ~first & _capped(spec, cap, fin, np.full(m, float(t_min))))
-    if rest.size:
-        from . import compiled
+    from . import compiled
 
-        # each corner's closed-form peak (the load shifted to the corner), the four on one zonotope per pose
-        q2 = np.empty(rest.size)
-        compiled.corner_mean_squares(A[rest], bg[rest], np.ascontiguousarray(corners, dtype=float), float(t_min), q2)
-        q[rest] = np.sqrt(q2)
+    # each corner's closed-form peak (the load shifted to the corner), the four on one zonotope per pose (called
+    # with no patient too: the kernel is then compiled, or read from numba's cache, with the first block)
+    q2 = np.empty(rest.size)
+    compiled.corner_mean_squares(A[rest], bg[rest], np.require(corners, float, ("C", "W")), float(t_min), q2)
+    q[rest] = np.sqrt(q2)
     q_hi = np.where(held, q, pk)  # a pose not held: its held corners' tensions are at most the largest
     hi = _capped(spec, cap, fin, q_hi)
     lo = _capped(spec, cap, fin, np.where(held, np.maximum(q / 2.0, t_min), t_min))
@@ -206,7 +206,7 @@ def kinematic_checks(w1, w2, q1, q2, P0, B, zp, rs, T1, T2, load=None, motor=Non
     m, n, G = w1.shape[0], P0.shape[1], T1.size * T2.size
     R1 = screws.rodrigues(w1[:, None, :], T1[None, :])  # (m, g1, 3, 3)
     R2 = screws.rodrigues(w2[:, None, :], T2[None, :])
-    f = lambda a: np.ascontiguousarray(a, dtype=float)  # noqa: E731
+    f = lambda a: np.require(a, float, ("C", "W"))  # noqa: E731  (one signature of the kernel: contiguous, writable)
     A, bg = np.empty((m, G, 2, n)), np.zeros((m, G, 2))
     pose_peak, pose_finite, pose_arm = np.empty((m, G)), np.empty((m, G)), np.empty((m, G))
     fc_all, fc_share, n_bad, stroke, lmin, clear = (np.empty(m, t) for t in (bool, float, np.int64, float, float, float))

@@ -39,7 +39,8 @@ CHECK_NAMES = ("foot_length_in_slider", "force_closure", "equal_neutral_lengths"
 # Hook for further checks (e.g. the therapy envelope): name -> function(patients, size, options, grid_n)
 # returning (passed (n,) bool, value (n,) float). A name added here must also be a check of build_design.
 EXTRA_CHECKS: dict = {}
-POSE_BLOCK = 10_000  # patients x poses evaluated per block (keeps the working set in cache)
+POSE_BLOCK = 40_000  # patients x poses per block of the compiled checks (fewer numpy calls around the kernel; 10,000
+# before it, to keep numpy's temporaries in cache: 7.2 -> 5.6 s CPU for 100,000 patients, 160,000 5.9 s)
 
 
 @dataclasses.dataclass(frozen=True)
