@@ -345,6 +345,68 @@ def _without_chips(solid):
     return m3.Manifold.compose(keep) if keep else solid
 
 
+def _lap_cusps(notches, x_step, side, z0, z1):
+    """Disks of a wall's radius (z0 .. z1) about each point where a post notch's outline crosses a plate's lap
+    step at a sharp angle: the half-thickness layer ends at ``x = x_step`` and its material lies on ``side``
+    (+1: x >= x_step, -1: x <= x_step); where a notch's outline meets the step's face with less than 90 deg of
+    material between them, that material runs out in a knife edge the printer drops and the mesh's wall check
+    measures (0.07 mm in a woman P5 optimum). The disk, centred on the step's line, leaves 90 deg corners on the
+    step and about 90 deg on the notch (two circles through each other's centre ... within a wall of it). The
+    empty solid within ``geometry.no_solids``."""
+    if g.solids_off():
+        return m3.Manifold()
+    w = hw.MIN_WALL_MM
+    disks = []
+    for n in notches:
+        for c, out in _step_crossings(n, x_step):
+            if side * out[0] >= 0.0:  # 90 deg of material or more between the step and the notch
+                continue
+            if any(o is not n and _stadium_distance(o, c) < o.r - 1e-6 for o in notches):
+                continue  # inside another notch: no material there
+            disks.append(m3.CrossSection.circle(w, hw.SEGMENTS_SMALL).translate([float(c[0]), float(c[1])]))
+    if not disks:
+        return m3.Manifold()
+    return g.prism(m3.CrossSection.batch_boolean(disks, m3.OpType.Add), z1 - z0, z0)
+
+
+def _stadium_distance(n, p):
+    """Distance from point ``p`` to the segment of notch ``n``."""
+    a, b, p = np.asarray(n.p0, float), np.asarray(n.p1, float), np.asarray(p, float)
+    d = b - a
+    t = 0.0 if not d @ d > 0 else float(np.clip((p - a) @ d / (d @ d), 0.0, 1.0))
+    return float(np.linalg.norm(p - (a + t * d)))
+
+
+def _step_crossings(n, x_step):
+    """[(point, outward unit normal of the notch there)] where notch ``n``'s outline (the stadium of radius r
+    about its segment) crosses the line ``x = x_step``."""
+    a, b = np.asarray(n.p0, float), np.asarray(n.p1, float)
+    d = b - a
+    L = float(np.hypot(*d))
+    out = []
+    for cx, cy in (a, b):  # the round ends
+        dx = x_step - cx
+        if abs(dx) <= n.r:
+            h = math.sqrt(max(n.r * n.r - dx * dx, 0.0))
+            out += [np.array([x_step, cy + s * h]) for s in (-1.0, 1.0)]
+    if L > 0:  # the straight sides: the segment's lines offset by +-r
+        u = d / L
+        perp = np.array([-u[1], u[0]])
+        for s in (-1.0, 1.0):
+            q = a + s * n.r * perp
+            if abs(u[0]) > 1e-12:
+                t = (x_step - q[0]) / u[0]
+                if 0.0 <= t <= L:
+                    out.append(q + t * u)
+    res = []
+    for c in out:  # on the outline (a round end's point inside the stadium's body is not)
+        dist = _stadium_distance(n, c)
+        if abs(dist - n.r) <= 1e-6 * max(1.0, n.r) and not any(np.allclose(c, c2) for c2, _ in res):
+            e = np.asarray(n.p0, float) + (0.0 if not L else float(np.clip((c - a) @ d / (L * L), 0.0, 1.0))) * d
+            res.append((c, (c - e) / dist))
+    return res
+
+
 def _notch_solid(notches, h):
     """The notch cuts, and the convex hull of every pair of notches closer than a wall (the material
     between them would be a sliver no printer makes, so it goes too), as one prism through the plate
@@ -422,7 +484,7 @@ def sole_plate_heel(rec):
     if opening is not None:
         solid = solid - opening
     solid = solid - fsr.solid(t - hw.FSR_POCKET_DEPTH, 1.0 + hw.FSR_POCKET_DEPTH) - tail.solid(t - hw.FSR_TAIL_DEPTH, 1.0 + hw.FSR_TAIL_DEPTH)
-    solid = _without_chips(solid - _notch_solid(notches, t + hw.HEEL_WALL_H))
+    solid = _without_chips(solid - _notch_solid(notches, t + hw.HEEL_WALL_H) - _lap_cusps(notches, Lh - sg.lap, -1, t / 2, t + hw.HEEL_WALL_H + 1.0))
     # foot-length ruler on the step face: a tick where the fore plate's rear edge sits for each length
     marks = []
     lo, hi = sg.foot_range_mm
@@ -491,7 +553,7 @@ def sole_plate_fore(rec):
     solid = solid - head.solid(t - hw.M4.button_h - hw.FIT_MM, 2.0 + hw.M4.button_h)
     for p, tail in fsr:
         solid = solid - p.solid(t - hw.FSR_POCKET_DEPTH, 1.0 + hw.FSR_POCKET_DEPTH) - tail.solid(t - hw.FSR_TAIL_DEPTH, 1.0 + hw.FSR_TAIL_DEPTH)
-    solid = _without_chips(solid - _notch_solid(notches, t))
+    solid = _without_chips(solid - _notch_solid(notches, t) - _lap_cusps(notches, sg.lap, +1, -1.0, t / 2))
     clamp = t - hw.M4.button_h - hw.FIT_MM
     joints = tuple(J.joint("fore plate to the heel plate", f"tongue bolt {i + 1}", "M4", "button", (ox + x, oy, s.sole_bot + clamp), DOWN,
                            ("sole_plate_fore", "sole_plate_heel"), clamp, washer_head=False, step=7,
