@@ -210,3 +210,40 @@ def test_kernel_force_closure_verdict_is_the_homes_at_its_edges():
     edge = [bool(statics.force_closure_planar(_columns_with_gap(np.random.default_rng(k), 4, np.pi - 1e-9 + s * 1e-12)[None])[0])
             for k, s in enumerate((-1, 1) * 10)]
     assert any(edge) and not all(edge)
+
+
+def test_corner_mean_squares_against_the_lps():
+    """The motor rule's q^2 (``compiled.corner_mean_squares``): the mean over the box's corners and the poses of
+    each corner's LP peak squared, 0 where the corner is not held, on real patients' structures."""
+    from designtool.design import compiled
+    from designtool.mechanism import envelope
+
+    p, geo, load = _patients(4, 9)
+    T1 = np.radians(np.linspace(-30.0, 20.0, 3))
+    T2 = np.radians(np.linspace(-20.0, 20.0, 3))
+    mass, com, gdir, corners, t_min = load
+    w1, w2, q1, q2, P0, B, zp, rs = geo
+    m, G = 4, 9
+    A, bg = np.empty((m, G, 2, 4)), np.empty((m, G, 2))
+    for k in range(m):  # the structure and gravity moments pose by pose with modern-robotics (as _reference)
+        gp = 0
+        for t1 in T1:
+            R1 = mr.MatrixExp3(mr.VecToso3(w1[k] * t1))
+            for t2 in T2:
+                R2 = mr.MatrixExp3(mr.VecToso3(w2[k] * t2))
+                move = lambda x: q1[k] + R1 @ (q2[k] - q1[k] + R2 @ (x - q2[k]))  # noqa: E731
+                X = np.array([move(x) for x in P0[k]])
+                w2m, q2m = R1 @ w2[k], move(q2[k])
+                fu = (B[k] - X) / np.linalg.norm(B[k] - X, axis=1)[:, None]
+                A[k, gp] = [[w1[k] @ np.cross(x - q1[k], u) for x, u in zip(X, fu)],
+                            [w2m @ np.cross(x - q2m, u) for x, u in zip(X, fu)]]
+                F, c = mass[k] * 9.81 * gdir[k], move(com[k])
+                bg[k, gp] = [w1[k] @ np.cross(c - q1[k], F), w2m @ np.cross(c - q2m, F)]
+                gp += 1
+    got = np.empty(m)
+    compiled.corner_mean_squares(A, bg, np.ascontiguousarray(corners, float), float(t_min), got)
+    for k in range(m):
+        pk = np.array([[_lp_peak(A[k, gp], bg[k, gp] + corner, t_min) for corner in corners] for gp in range(G)])
+        want = np.mean(np.where(np.isfinite(pk), pk, 0.0) ** 2)
+        assert got[k] == pytest.approx(want, rel=1e-6), (k, got[k], want)
+    assert np.isfinite(envelope.required_peak_tensions(A.reshape(-1, 2, 4), bg.reshape(-1, 2), t_min)).any()

@@ -5,13 +5,16 @@ formulas, patient by patient and pose by pose in one pass, instead of some fifty
 - the platform's pose ``p -> q1 + R1 (q2 - q1 + R2 (p - q2))`` and the reciprocal products
   ``omega_j . ((p - q_j) x f)`` (``vectorized.kinematic_checks``; R1, R2 come from ``core.screws.rodrigues``);
 - force closure of a planar structure: the columns' largest angular gap below pi
-  (``mechanism.statics.force_closure_planar``);
+  (``mechanism.statics.force_closure_planar``: its verdict, decided by cross and dot products away from the
+  tolerance and by its angles near it);
 - the segment distance of Ericson 5.1.9 (``core.geometry.segment_distance_from``);
 - the therapy box's required peak, the gauge of the load in the zonotope ``A [0, 1]^n`` with the box's
   corners folded into each normal's support, and the largest finite corner peak where some corner is not held
-  (``mechanism.envelope.box_peak_tensions``, ``_zonotope``, ``_gauge``).
+  (``mechanism.envelope.box_peak_tensions``, ``_zonotope``, ``_gauge``), and each corner's peak for the motor
+  rule's mean squares (:func:`corner_mean_squares`, ``vectorized.motor_capacity``).
 
-``tests/test_compiled_kernel.py`` holds every output to those homes on random structures and patients. The
+``tests/test_compiled_kernel.py`` holds every output to independent truth pose by pose (modern-robotics'
+rotations, scipy's LPs, sampled distances) and the force closure to its home at the tolerance's edges. The
 compiled code is cached on disk (``cache=True``: numba's own cache, next to this file or in the user's cache
 directory), so a process pays the compilation once per machine; ``numba`` is imported only by the commands
 that evaluate populations or search designs (``vectorized`` imports this module when it is first called).
