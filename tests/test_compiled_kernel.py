@@ -71,7 +71,7 @@ def _reference(w1, w2, q1, q2, P0, B, zp, rs, T1, T2, load):
     mass, com, gdir, corners, t_min = load
     out = []
     for k in range(w1.shape[0]):
-        L, fc, bad, near, peaks, finite = [], [], 0, np.inf, [], []
+        L, fc, bad, near, peaks, finite, As, bgs = [], [], 0, np.inf, [], [], [], []
         for t1 in T1:
             R1 = mr.MatrixExp3(mr.VecToso3(w1[k] * t1))
             for t2 in T2:
@@ -94,13 +94,16 @@ def _reference(w1, w2, q1, q2, P0, B, zp, rs, T1, T2, load):
                 F = mass[k] * 9.81 * gdir[k]
                 c = move(com[k])
                 bg = np.array([w1[k] @ np.cross(c - q1[k], F), w2m @ np.cross(c - q2m, F)])
+                As.append(A)
+                bgs.append(bg)
                 pc = [_lp_peak(A, bg + corner, t_min) for corner in corners]
                 peaks.append(max(pc))
                 fin = [v for v in pc if np.isfinite(v)]
                 finite.append(max(fin) if fin else -np.inf)
         L = np.array(L)
         out.append(dict(fc_all=all(fc), fc_share=np.mean(fc), n_bad=bad, stroke=(L.max(0) - L.min(0)).max(),
-                        lmin=L.min(), clear=near - rs[k], peak=max(peaks), finite=max(finite)))
+                        lmin=L.min(), clear=near - rs[k], peak=max(peaks), finite=max(finite),
+                        A=np.array(As), bg=np.array(bgs), pose_peak=np.array(peaks), pose_finite=np.array(finite)))
     return out
 
 
@@ -139,11 +142,59 @@ def test_kernel_special_cases_cable_through_the_shank_parallel_cables_rank_one()
     # the cable through the shank: distance 0 (the sampled bound agrees), so the clearance is -rs
     d = _sampled_distance(B[0, 0], P0[0, 0], np.zeros(3), q1[0])
     assert d < 0.5 and got[5][0] == pytest.approx(-rs[0], abs=1e-9)
+    names = ("fc_all", "fc_share", "n_bad", "stroke", "lmin", "clear", "peak", "finite")
     for k, r in enumerate(ref):
-        assert bool(got[0][k]) == r["fc_all"], k
-        assert int(got[2][k]) == r["n_bad"], k
-        want, v = r["peak"], float(got[6][k])
-        assert (v == want) if np.isinf(want) else v == pytest.approx(want, rel=1e-6), (k, v, want)
+        for j, name in enumerate(names):
+            v, want = float(got[j][k]), float(r[name])
+            if name == "finite" and not np.isfinite(want):
+                assert np.isnan(v), (k, name, v)  # no corner held at any pose (the rank-one patient)
+            elif np.isinf(want):
+                assert v == want, (k, name, v)
+            else:
+                assert v == pytest.approx(want, rel=1e-6, abs=1e-6), (k, name, v, want)
+    assert not np.isfinite(ref[2]["finite"])  # the rank-one structure holds nothing
+
+
+def test_kernel_pose_by_pose_outputs():
+    """What the motor rule reads pose by pose (``compiled.pose_checks`` called as ``kinematic_checks`` calls it):
+    the structure matrix, the gravity moments, the largest |moment arm| and the box's peak and largest finite
+    corner peak of every pose, against modern-robotics and the LPs."""
+    from designtool.core import screws
+    from designtool.design import compiled
+
+    p, geo, load = _patients(5, 13, 8.0)
+    w1, w2, q1, q2, P0, B, zp, rs = geo
+    mass, com, gdir, corners, t_min = load
+    T1 = np.radians(np.linspace(-30.0, 20.0, 3))
+    T2 = np.radians(np.linspace(-20.0, 20.0, 2))
+    m, G = 5, 6
+    f = lambda a: np.require(a, float, ("C", "W"))  # noqa: E731
+    R1, R2 = screws.rodrigues(w1[:, None, :], T1[None, :]), screws.rodrigues(w2[:, None, :], T2[None, :])
+    A, bg, pk, fin, arm = np.empty((m, G, 2, 4)), np.empty((m, G, 2)), np.empty((m, G)), np.empty((m, G)), np.empty((m, G))
+    outs = [np.empty(m, t) for t in (bool, float, np.int64, float, float, float)]
+    assert compiled.pose_checks(f(R1), f(R2), f(w1), f(w2), f(q1), f(q2), f(P0), f(B), f(zp), f(rs), True, f(mass), f(com),
+                                f(np.broadcast_to(gdir, (m, 3))), float(corners[0][0]), float(corners[0][1]), float(t_min),
+                                A, bg, pk, fin, arm, *outs)
+    for k, r in enumerate(_reference(*geo, T1, T2, load)):
+        assert np.allclose(A[k], r["A"], rtol=1e-9, atol=1e-9) and np.allclose(bg[k], r["bg"], rtol=1e-9, atol=1e-9)
+        assert np.allclose(arm[k], np.abs(r["A"]).max(axis=(1, 2)), rtol=1e-9)
+        for got_, want_ in ((pk[k], r["pose_peak"]), (fin[k], r["pose_finite"])):
+            inf = ~np.isfinite(want_)
+            assert np.array_equal(got_[inf], want_[inf]) and np.allclose(got_[~inf], want_[~inf], rtol=1e-6)
+
+
+def test_kernel_refuses_a_cable_of_no_length():
+    """A base anchor on its platform anchor (no cable direction) or a NaN input: refused naming the structure, as
+    the home ``statics.force_closure_planar`` refuses a structure that is not finite, not a value without it."""
+    p, (w1, w2, q1, q2, P0, B, zp, rs), load = _patients(2, 5)
+    T1 = T2 = np.zeros(1)
+    B = B.copy()
+    B[0, 1] = P0[0, 1]
+    with pytest.raises(ValueError, match="A: must be finite"):
+        vectorized.kinematic_checks(w1, w2, q1, q2, P0, B, zp, rs, T1, T2, load)
+    B[0, 1, 0] = np.nan
+    with pytest.raises(ValueError, match="A: must be finite"):
+        vectorized.kinematic_checks(w1, w2, q1, q2, P0, B, zp, rs, T1, T2)
 
 
 def test_kernel_segment_distance_against_dense_sampling():

@@ -175,7 +175,9 @@ def pose_checks(R1, R2, w1, w2, q1, q2, P0, B, zp, rs, load, mass, com, gdir, tc
                 A, bg, pose_peak, pose_finite, pose_arm, fc_all, fc_share, n_bad, stroke, lmin, clear):
     """The body of vectorized.kinematic_checks: patients (m,), R1 (m, g1, 3, 3), R2 (m, g2, 3, 3), P0 and B
     (m, n, 3); writes per pose A (m, G, 2, n), its largest |entry| (m, G), bg (m, G, 2), the box's peak and largest
-    finite corner peak (m, G) where ``load`` (the corners' half widths tc, st N*mm), and per patient the checks' values."""
+    finite corner peak (m, G) where ``load`` (the corners' half widths tc, st N*mm), and per patient the checks' values.
+    Returns False at the first moment that is not finite (a cable of no length, a NaN input: the home's
+    ``force_closure_planar`` refuses such a structure), True otherwise."""
     m, g1, g2, n = R1.shape[0], R1.shape[1], R2.shape[1], P0.shape[1]
     G = g1 * g2
     pts = np.empty((n + 2, 3))
@@ -242,6 +244,8 @@ def pose_checks(R1, R2, w1, w2, q1, q2, P0, B, zp, rs, load, mass, com, gdir, tc
                     ax, ay, az = X[i, 0] - q2r[0], X[i, 1] - q2r[1], X[i, 2] - q2r[2]
                     m2 = w2r[0] * (ay * fz - az * fy) + w2r[1] * (az * fx - ax * fz) + w2r[2] * (ax * fy - ay * fx)
                     a0[i], a1[i] = m1, m2
+                    if not (math.isfinite(m1) and math.isfinite(m2)):  # a cable of no length, a NaN input
+                        return False
                     A[k, gp, 0, i], A[k, gp, 1, i] = m1, m2
                     arm = max(arm, max(abs(m1), abs(m2)))
                     pos1 = pos1 or m1 >= _SING
@@ -306,6 +310,7 @@ def pose_checks(R1, R2, w1, w2, q1, q2, P0, B, zp, rs, load, mass, com, gdir, tc
         stroke[k] = st_k
         lmin[k] = lo_k
 
+    return True
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
 def corner_mean_squares(A, bg, corners, t_min, out):

@@ -215,9 +215,11 @@ def kinematic_checks(w1, w2, q1, q2, P0, B, zp, rs, T1, T2, load=None, motor=Non
     else:
         mass, com, gdir, corners, t_min = load
         tc, st = (float(v) for v in corners[0])
-    compiled.pose_checks(f(R1), f(R2), f(w1), f(w2), f(q1), f(q2), f(P0), f(B), f(zp), f(rs), load is not None,
+    ok = compiled.pose_checks(f(R1), f(R2), f(w1), f(w2), f(q1), f(q2), f(P0), f(B), f(zp), f(rs), load is not None,
                           f(mass), f(com), f(np.broadcast_to(gdir, (m, 3))), tc, st, float(t_min),
                           A, bg, pose_peak, pose_finite, pose_arm, fc_all, fc_share, n_bad, stroke, lmin, clear)
+    if not ok:  # as the structure's home, statics.force_closure_planar, refuses it
+        raise ValueError("A: must be finite (contains NaN or infinity): a cable of no length or a NaN input")
     out = (fc_all, fc_share, n_bad, stroke, lmin, clear)
     if load is None:
         return out
