@@ -5,7 +5,10 @@ Targets: sampling well under a second; 100,000 patients against one size in unde
 with every check of the fit verdict, the therapy envelope and cable strength included.
 Baselines, in the same process: the old envelope path (the exact vertex solver
 ``envelope.min_peak_tensions`` at every pose and corner) on a subsample, and ``build_design`` patient
-by patient with the same size options and grid.
+by patient with the same size options and grid. Since the per-pose checks are compiled (``design.compiled``,
+issue 32) the envelope's closed form runs inside the kernel: the old path's cost on the subsample is the fast
+path's plus the vertex solver's on the very structures the kernel wrote (recorded as it runs), whose peaks must
+equal the kernel's.
 """
 import time
 
@@ -13,7 +16,7 @@ import numpy as np
 
 from conftest import report, timeit
 from designtool.population import sizing
-from designtool.design import DesignOptions, build_design
+from designtool.design import DesignOptions, build_design, compiled
 from designtool.mechanism import envelope
 from designtool.patient import population
 
@@ -45,14 +48,27 @@ def test_sample_and_accommodate_100k(monkeypatch):
     assert "therapy_envelope" in acc.check_names and set(acc.not_evaluated) <= {"motor_capacity"}
     sub = p.take(np.arange(SUB))
     c1 = time.process_time()
-    fast_sub = sizing.accommodation(size, sub, grid_n=grid)
+    sizing.accommodation(size, sub, grid_n=grid)
     cpu_fast_sub = time.process_time() - c1
+    seen = []
+    real = compiled.pose_checks
+
+    def recording(*a):  # the structures, gravity moments and box peaks the kernel writes (its arguments 17..20)
+        out = real(*a)
+        seen.append((a[17].copy(), a[18].copy(), a[19].copy(), a[20].copy(), a[14], a[15], a[16]))
+        return out
     with monkeypatch.context() as m:
-        m.setattr(envelope, "box_peak_tensions", _exact_box)
-        c1 = time.process_time()
-        old_sub = sizing.accommodation(size, sub, grid_n=grid)
-        cpu_old_sub = time.process_time() - c1
-    assert np.array_equal(fast_sub.passed, old_sub.passed)  # same verdicts, every check
+        m.setattr(compiled, "pose_checks", recording)
+        sizing.accommodation(size, sub, grid_n=grid)
+    c1 = time.process_time()
+    exact = [_exact_box(A.reshape(-1, 2, 4), bg.reshape(-1, 2), tc, st, t_min) for A, bg, _, _, tc, st, t_min in seen]
+    cpu_old_sub = cpu_fast_sub + time.process_time() - c1
+    assert seen and sum(A.shape[0] for A, *_ in seen) == SUB
+    for (pk, fin), (_, _, peak, finite, *_) in zip(exact, seen):  # the same peaks, so the same verdicts
+        held = np.isfinite(pk)
+        assert np.array_equal(held, np.isfinite(peak.ravel())) and np.allclose(pk[held], peak.ravel()[held], rtol=1e-6)
+        some = np.isfinite(fin)
+        assert np.array_equal(some, np.isfinite(finite.ravel())) and np.allclose(fin[some], finite.ravel()[some], rtol=1e-6)
     opts = size.options(DesignOptions(), grid)
     k = 100
     c1 = time.process_time()
