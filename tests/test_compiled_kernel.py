@@ -273,24 +273,10 @@ def test_corner_mean_squares_against_the_lps():
     T1 = np.radians(np.linspace(-30.0, 20.0, 3))
     T2 = np.radians(np.linspace(-20.0, 20.0, 3))
     mass, com, gdir, corners, t_min = load
-    w1, w2, q1, q2, P0, B, zp, rs = geo
     m, G = 4, 9
-    A, bg = np.empty((m, G, 2, 4)), np.empty((m, G, 2))
-    for k in range(m):  # the structure and gravity moments pose by pose with modern-robotics (as _reference)
-        gp = 0
-        for t1 in T1:
-            R1 = mr.MatrixExp3(mr.VecToso3(w1[k] * t1))
-            for t2 in T2:
-                R2 = mr.MatrixExp3(mr.VecToso3(w2[k] * t2))
-                move = lambda x: q1[k] + R1 @ (q2[k] - q1[k] + R2 @ (x - q2[k]))  # noqa: E731
-                X = np.array([move(x) for x in P0[k]])
-                w2m, q2m = R1 @ w2[k], move(q2[k])
-                fu = (B[k] - X) / np.linalg.norm(B[k] - X, axis=1)[:, None]
-                A[k, gp] = [[w1[k] @ np.cross(x - q1[k], u) for x, u in zip(X, fu)],
-                            [w2m @ np.cross(x - q2m, u) for x, u in zip(X, fu)]]
-                F, c = mass[k] * 9.81 * gdir[k], move(com[k])
-                bg[k, gp] = [w1[k] @ np.cross(c - q1[k], F), w2m @ np.cross(c - q2m, F)]
-                gp += 1
+    ref = _reference(*geo, T1, T2, load)  # the structures and gravity moments pose by pose with modern-robotics
+    A = np.ascontiguousarray([r["A"] for r in ref])
+    bg = np.ascontiguousarray([r["bg"] for r in ref])
     got = np.empty(m)
     compiled.corner_mean_squares(A, bg, np.ascontiguousarray(corners, float), float(t_min), got)
     for k in range(m):
