@@ -188,7 +188,7 @@ def pose_checks(R1, R2, w1, w2, q1, q2, P0, B, zp, rs, load, mass, com, gdir, tc
     a1 = np.empty(n)
     ih_pos, ih_neg, norm, hp, hn, ang = np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n)
     w2r, q2r, nrm = np.empty(3), np.empty(3), np.empty(n)
-    r_sh, r_hf, f_sh = np.empty((n, 3)), np.empty((n, 3)), np.empty(n)
+    r_hf, f_sh = np.empty((n, 3)), np.empty(n)
     flat_pos, flat_neg = np.empty(n, np.bool_), np.empty(n, np.bool_)
     rtc, rst = abs(tc), abs(st)
     for k in range(m):
@@ -209,11 +209,10 @@ def pose_checks(R1, R2, w1, w2, q1, q2, P0, B, zp, rs, load, mass, com, gdir, tc
                     v2[i2, p, i] = (R2[k, i2, i, 0] * pts[p, 0] + R2[k, i2, i, 1] * pts[p, 1]
                                     + R2[k, i2, i, 2] * pts[p, 2]) + (q2[k, i] - q1[k, i])
         e_sh = q1[k, 0] * q1[k, 0] + q1[k, 1] * q1[k, 1] + q1[k, 2] * q1[k, 2]
-        for i in range(n):
+        for i in range(n):  # r = p0 - q0 of both capsules: the shank's starts at the origin (r is the base anchor)
             for c in range(3):
-                r_sh[i, c] = B[k, i, c] - 0.0
                 r_hf[i, c] = B[k, i, c] - q1[k, c]
-            f_sh[i] = q1[k, 0] * r_sh[i, 0] + q1[k, 1] * r_sh[i, 1] + q1[k, 2] * r_sh[i, 2]
+            f_sh[i] = q1[k, 0] * B[k, i, 0] + q1[k, 1] * B[k, i, 1] + q1[k, 2] * B[k, i, 2]
         n_fc = 0
         bad = 0
         near = np.inf
@@ -258,7 +257,7 @@ def pose_checks(R1, R2, w1, w2, q1, q2, P0, B, zp, rs, load, mass, com, gdir, tc
                     # the shank's terms (the origin to q1) are the patient's, the hindfoot's (q1 to the moved pivot) the pose's
                     near = min(near, _segment_distance_sq(B[k, i, 0], B[k, i, 1], B[k, i, 2], dx, dy, dz, aa,
                                                           0.0, 0.0, 0.0, q1[k, 0], q1[k, 1], q1[k, 2], e_sh,
-                                                          r_sh[i, 0], r_sh[i, 1], r_sh[i, 2], f_sh[i]))
+                                                          B[k, i, 0], B[k, i, 1], B[k, i, 2], f_sh[i]))
                     rx, ry, rz = r_hf[i, 0], r_hf[i, 1], r_hf[i, 2]
                     near = min(near, _segment_distance_sq(B[k, i, 0], B[k, i, 1], B[k, i, 2], dx, dy, dz, aa,
                                                           q1[k, 0], q1[k, 1], q1[k, 2], hx, hy, hz, e_hf,

@@ -195,12 +195,13 @@ def kinematic_checks(w1, w2, q1, q2, P0, B, zp, rs, T1, T2, load=None, motor=Non
     smallest length and clearance. Platform points move by ``g = exp(xi1 t1) exp(xi2 t2)``:
     ``p -> q1 + R1 (q2 - q1 + R2 (p - q2))``; the moment of a cable about joint j is the reciprocal
     product ``$ o xi_j = omega_j . ((p - q_j) x f)`` (``f`` the unit cable direction). The body is the
-    compiled :func:`designtool.design.compiled.pose_checks` (patient by patient, pose by pose). ``motor`` (:func:`motor_spec`, with ``load``) adds ``motor_capacity`` (passed, peak torque
-    demand N*m; :func:`motor_capacity`). ``load`` = (foot mass kg (m,), CoM at neutral (m, 3), gravity directions (m, 3), therapy
-    corners (4, 2) N*mm, t_min N) adds the therapy envelope on the same structure matrix, gravity load
-    ``xi_j o (F, c x F)`` of the moved CoM: the required peak tension over poses and corners and the
-    largest finite one, by :func:`envelope.box_peak_tensions` (the closed form of the peak of
-    :func:`envelope.min_peak_tensions`, same values to rounding)."""
+    compiled :func:`designtool.design.compiled.pose_checks` (patient by patient, pose by pose). ``motor``
+    (:func:`motor_spec`, with ``load``) adds ``motor_capacity`` (passed, peak torque demand N*m;
+    :func:`motor_capacity`). ``load`` = (foot mass kg (m,), CoM at neutral (m, 3), gravity directions (m, 3),
+    therapy corners (4, 2) N*mm, t_min N) adds the therapy envelope on the same structure matrix, gravity load
+    ``xi_j o (F, c x F)`` of the moved CoM: the required peak tension over poses and corners and the largest
+    finite one, as :func:`envelope.box_peak_tensions` gives them (the closed form of the peak of
+    :func:`envelope.min_peak_tensions`; the kernel's scalar form of it)."""
     from . import compiled  # numba: imported by the commands that use it only
 
     m, n, G = w1.shape[0], P0.shape[1], T1.size * T2.size

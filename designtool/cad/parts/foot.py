@@ -371,10 +371,15 @@ def _lap_cusps(notches, x_step, side, z0, z1):
 
 def _stadium_distance(n, p):
     """Distance from point ``p`` to the segment of notch ``n``."""
+    return float(np.linalg.norm(np.asarray(p, float) - _closest_on_segment(n, p)))
+
+
+def _closest_on_segment(n, p):
+    """The point of notch ``n``'s segment nearest ``p``."""
     a, b, p = np.asarray(n.p0, float), np.asarray(n.p1, float), np.asarray(p, float)
     d = b - a
     t = 0.0 if not d @ d > 0 else float(np.clip((p - a) @ d / (d @ d), 0.0, 1.0))
-    return float(np.linalg.norm(p - (a + t * d)))
+    return a + t * d
 
 
 def _step_crossings(n, x_step):
@@ -400,9 +405,9 @@ def _step_crossings(n, x_step):
                     out.append(q + t * u)
     res = []
     for c in out:  # on the outline (a round end's point inside the stadium's body is not)
-        dist = _stadium_distance(n, c)
+        e = _closest_on_segment(n, c)
+        dist = float(np.linalg.norm(c - e))
         if abs(dist - n.r) <= 1e-6 * max(1.0, n.r) and not any(np.allclose(c, c2) for c2, _ in res):
-            e = np.asarray(n.p0, float) + (0.0 if not L else float(np.clip((c - a) @ d / (L * L), 0.0, 1.0))) * d
             res.append((c, (c - e) / dist))
     return res
 
